@@ -1,0 +1,14 @@
+# The paper's planner (Section 4): sum of Gaussians, Euclidean goal distance, one-sided perturbation.
+n_directions: 72       # N contour points
+contour_radius: 1.0    # r
+w_obstacle: 1.0        # w1
+obstacle_combine: sum  # eq. (12)
+w_goal: 1.0            # w2
+goal_cost: distance
+w_neighbour: 1.0       # other vehicles as peaks at their predicted positions
+neighbour_width: 0.5
+neighbour_cutoff: 4.0  # widths; a dropped peak is below exp(-16) everywhere on the contour
+perturbation:
+  enabled: true
+  fraction: 0.1        # deltaincr = 0.1 * incr * rand
+  side: one_sided      # deltaangle = 2*pi*rand

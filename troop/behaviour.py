@@ -1,0 +1,60 @@
+"""Behaviours applied after the planner's step: perturbation (Steps 13-14) and the
+reactive safe-distance rule (Steps 8-12)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from troop.config import PerturbationConfig, PerturbationSide
+
+
+def draw_perturbation(
+    rng: np.random.Generator, steps: np.ndarray, config: PerturbationConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """(m,) step lengths lambda_i -> (m,) perturbation lengths and (m,) angle offsets.
+
+    one_sided: dl = f lambda U, dtheta = 2 pi U;  symmetric: dl = f lambda (2U - 1),
+    dtheta = 2 pi (2U - 1);  U ~ U[0, 1). Both draws happen for every vehicle every step, so the
+    stream does not depend on which vehicles have arrived.
+    """
+    u = rng.random((2, len(steps)))
+    if config.side is PerturbationSide.symmetric:
+        u = 2.0 * u - 1.0
+    return config.fraction * steps * u[0], 2.0 * np.pi * u[1]
+
+
+def safe_distance_shift(
+    positions: np.ndarray, movable: np.ndarray, safe_distance: float
+) -> np.ndarray:
+    """Shift apart every pair closer than `safe_distance` (Step 10), all pairs at once.
+
+    A pair moves along the axis of its larger separation by the amount that makes the pair
+    exactly `safe_distance` apart, s = sqrt(safe^2 - minor^2) - major; each movable vehicle takes
+    half of s (all of it when the other one cannot move). Coincident vehicles separate along x,
+    the higher index toward +x.
+    """
+    if safe_distance <= 0.0 or len(positions) < 2:
+        return positions
+    pairs = cKDTree(positions).query_pairs(safe_distance, output_type="ndarray")
+    if len(pairs) == 0:
+        return positions
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    i, j = pairs[:, 0], pairs[:, 1]
+    diff = positions[j] - positions[i]  # (K, 2) from i to j
+    axis = (np.abs(diff[:, 1]) > np.abs(diff[:, 0])).astype(np.intp)
+    rows = np.arange(len(pairs))
+    major = np.abs(diff[rows, axis])
+    minor = np.abs(diff[rows, 1 - axis])
+    close = np.hypot(major, minor) < safe_distance
+    shift = np.sqrt(np.maximum(safe_distance**2 - minor**2, 0.0)) - major
+    sign = np.where(diff[rows, axis] < 0.0, -1.0, 1.0)
+    share_i, share_j = movable[i].astype(float), movable[j].astype(float)
+    both = share_i + share_j
+    share_i = np.divide(share_i, both, out=np.zeros_like(both), where=both > 0)
+    share_j = np.divide(share_j, both, out=np.zeros_like(both), where=both > 0)
+    amount = np.where(close, shift * sign, 0.0)
+    moved = positions.copy()
+    np.add.at(moved, (i, axis), -amount * share_i)
+    np.add.at(moved, (j, axis), amount * share_j)
+    return moved

@@ -1,0 +1,218 @@
+"""`run.mcap`: the run's log, protobuf-encoded with Foxglove schemas (the source of truth).
+
+Topics: /vehicles/poses (foxglove.PosesInFrame, k = 0..K), /vehicles/costs (troop.CostVectors,
+k = 0..K-1), /world/obstacle_map (foxglove.Grid), /world/goals and /world/obstacles
+(foxglove.SceneUpdate). Metadata: troop.world, troop.config, troop.status (JSON per key).
+Log time of step k is EPOCH_NS + k*dt, so the same config and seed give the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from foxglove_schemas_protobuf.Color_pb2 import Color
+from foxglove_schemas_protobuf.Grid_pb2 import Grid
+from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
+from foxglove_schemas_protobuf.Pose_pb2 import Pose
+from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
+from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from foxglove_schemas_protobuf.Vector2_pb2 import Vector2
+from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+from google.protobuf.timestamp_pb2 import Timestamp
+from mcap.well_known import MessageEncoding
+from mcap.writer import CompressionType, IndexType, Writer
+from mcap_protobuf.schema import register_schema
+
+from troop.config import ObstacleCombine
+from troop.planner import contour_angles
+from troop.record.cost_schema import CostVectors
+from troop.recorder import RunOutcome, StepRecord
+from troop.simulation import Scenario
+from troop.world import map_grid, obstacle_map
+
+EPOCH_NS = 946_684_800 * 10**9  # 2000-01-01T00:00:00Z: log time of step 0
+FRAME = "world"
+TOPICS = {
+    "/vehicles/poses": PosesInFrame,
+    "/vehicles/costs": CostVectors,
+    "/world/obstacle_map": Grid,
+    "/world/goals": SceneUpdate,
+    "/world/obstacles": SceneUpdate,
+}
+GROUP_COLOURS = [(0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16)]
+
+
+def world_metadata(scenario: Scenario, planner: dict[str, Any]) -> dict[str, str]:
+    """Everything a reader needs to recompute each logged cost, one JSON text per key."""
+    values = {
+        "workspace": [scenario.workspace.lower.tolist(), scenario.workspace.upper.tolist()],
+        "obstacle_centres": scenario.obstacles.centres.tolist(),
+        "obstacle_weights": scenario.obstacles.weights.tolist(),
+        "obstacle_widths": scenario.obstacles.widths.tolist(),
+        "core_radius": scenario.core_radius,
+        "goals": scenario.goals.tolist(),
+        "vehicle_goal": scenario.vehicle_goal.tolist(),
+        "vehicle_target": scenario.targets.tolist(),
+        "vehicle_group": scenario.vehicle_group.tolist(),
+        "vehicle_step": scenario.steps.tolist(),
+        "vehicle_radius": scenario.vehicle_radius,
+        "safe_distance": scenario.safe_distance,
+        "goal_tolerance": scenario.goal_tolerance,
+        "contour_angles": contour_angles(planner["n_directions"]).tolist(),
+        "contour_radius": planner["contour_radius"],
+        "w_obstacle": planner["w_obstacle"],
+        "obstacle_combine": planner["obstacle_combine"],
+        "w_goal": planner["w_goal"],
+        "goal_cost": planner["goal_cost"],
+        "w_neighbour": planner["w_neighbour"],
+        "neighbour_width": planner["neighbour_width"],
+        "neighbour_cutoff": planner["neighbour_cutoff"],
+        "neighbour_prediction": "last position plus last displacement",
+        "dt": scenario.dt,
+        "epoch_ns": EPOCH_NS,
+        "n_vehicles": scenario.n_vehicles,
+    }
+    return {key: json.dumps(value) for key, value in values.items()}
+
+
+class McapRecorder:
+    """Streams a run into `path` (which must not exist yet); `close` finishes the file."""
+
+    def __init__(
+        self, path: Path, scenario: Scenario, config: dict[str, Any], map_cells: int = 200
+    ) -> None:
+        self.scenario = scenario
+        self.file = open(path, "xb")  # noqa: SIM115 (closed in close())
+        self.writer = Writer(
+            self.file,
+            compression=CompressionType.ZSTD,
+            index_types=IndexType.ALL & ~IndexType.ATTACHMENT,
+        )
+        self.writer.start(profile="", library="troop")
+        self.channels = {
+            topic: self.writer.register_channel(
+                topic, MessageEncoding.Protobuf, register_schema(self.writer, message)
+            )
+            for topic, message in TOPICS.items()
+        }
+        self.sequence = dict.fromkeys(TOPICS, 0)
+        self.writer.add_metadata("troop.world", world_metadata(scenario, config["planner"]))
+        self.writer.add_metadata("troop.config", {k: json.dumps(v) for k, v in config.items()})
+        self.write_world(map_cells, config["planner"]["obstacle_combine"])
+
+    def log_time(self, k: int) -> int:
+        return EPOCH_NS + round(k * self.scenario.dt * 1e9)
+
+    def stamp(self, k: int) -> Timestamp:
+        return Timestamp(seconds=self.log_time(k) // 10**9, nanos=self.log_time(k) % 10**9)
+
+    def write(self, topic: str, k: int, message: Any) -> None:
+        self.writer.add_message(
+            self.channels[topic],
+            log_time=self.log_time(k),
+            data=message.SerializeToString(),
+            publish_time=self.log_time(k),
+            sequence=self.sequence[topic],
+        )
+        self.sequence[topic] += 1
+
+    def write_world(self, cells: int, combine: str) -> None:
+        s = self.scenario
+        points, size = map_grid(s.workspace, cells)
+        field = obstacle_map(points, s.obstacles, ObstacleCombine(combine)).astype("<f4")
+        grid = Grid(
+            timestamp=self.stamp(0),
+            frame_id=FRAME,
+            pose=Pose(
+                position=Vector3(x=s.workspace.lower[0], y=s.workspace.lower[1]),
+                orientation=Quaternion(w=1.0),
+            ),
+            column_count=cells,
+            cell_size=Vector2(x=size[0], y=size[1]),
+            row_stride=cells * 4,
+            cell_stride=4,
+            fields=[PackedElementField(name="M_p", offset=0, type=PackedElementField.FLOAT32)],
+            data=field.tobytes(),
+        )
+        self.write("/world/obstacle_map", 0, grid)
+        self.write("/world/goals", 0, self.goal_scene())
+        self.write("/world/obstacles", 0, self.obstacle_scene())
+
+    def goal_scene(self) -> SceneUpdate:
+        s = self.scenario
+        radius = s.goal_tolerance if s.goal_tolerance is not None else s.vehicle_radius
+        update = SceneUpdate()
+        for g, goal in enumerate(s.goals):
+            entity = update.entities.add(timestamp=self.stamp(0), frame_id=FRAME, id=f"goal {g}")
+            r, gr, b = GROUP_COLOURS[g % len(GROUP_COLOURS)]
+            entity.spheres.add(
+                pose=Pose(position=Vector3(x=goal[0], y=goal[1]), orientation=Quaternion(w=1.0)),
+                size=Vector3(x=2 * radius, y=2 * radius, z=0.05),
+                color=Color(r=r, g=gr, b=b, a=0.6),
+            )
+        return update
+
+    def obstacle_scene(self) -> SceneUpdate:
+        s = self.scenario
+        update = SceneUpdate()
+        for i, (centre, width) in enumerate(
+            zip(s.obstacles.centres, s.obstacles.widths, strict=True)
+        ):
+            entity = update.entities.add(
+                timestamp=self.stamp(0), frame_id=FRAME, id=f"obstacle {i}"
+            )
+            pose = Pose(position=Vector3(x=centre[0], y=centre[1]), orientation=Quaternion(w=1.0))
+            for diameter, alpha in ((2 * width, 0.25), (2 * s.core_radius * width, 0.8)):
+                entity.cylinders.add(
+                    pose=pose,
+                    size=Vector3(x=diameter, y=diameter, z=0.1),
+                    color=Color(r=0.8, g=0.1, b=0.1, a=alpha),
+                )
+        return update
+
+    def record(self, step: StepRecord) -> None:
+        k = step.step
+        half = 0.5 * step.headings
+        poses = PosesInFrame(timestamp=self.stamp(k), frame_id=FRAME)
+        for (x, y), qz, qw in zip(
+            step.positions.tolist(), np.sin(half).tolist(), np.cos(half).tolist(), strict=True
+        ):
+            poses.poses.add(position=Vector3(x=x, y=y), orientation=Quaternion(z=qz, w=qw))
+        self.write("/vehicles/poses", k, poses)
+        if step.costs is not None:
+            self.write("/vehicles/costs", k, self.cost_message(step))
+
+    def cost_message(self, step: StepRecord) -> Any:
+        c = step.costs
+        message = CostVectors(timestamp=self.stamp(step.step), step=step.step)
+        terms = [
+            t.astype(np.float32).tolist() for t in (c.goal, c.obstacle, c.neighbour, c.composite)
+        ]
+        for goal, obstacle, neighbour, composite, chosen, arrived in zip(
+            *terms, c.chosen.tolist(), step.arrived.tolist(), strict=True
+        ):
+            message.vehicles.add(
+                goal=goal,
+                obstacle=obstacle,
+                neighbour=neighbour,
+                composite=composite,
+                chosen=chosen,
+                arrived=arrived,
+            )
+        return message
+
+    def close(self, outcome: RunOutcome) -> None:
+        status = {
+            "status": json.dumps("complete" if outcome.complete else "incomplete"),
+            "steps": json.dumps(outcome.steps),
+            "reason": json.dumps(outcome.reason),
+        }
+        try:
+            self.writer.add_metadata("troop.status", status)
+            self.writer.finish()
+        finally:
+            self.file.close()

@@ -1,0 +1,155 @@
+"""Build a `Scenario` from its config and the seed: layout, random obstacles, random speeds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from troop.config import BoxConfig, LayoutConfig, ObstaclesConfig, ScenarioConfig
+from troop.errors import ScenarioError
+from troop.seeding import stream
+from troop.simulation import Scenario
+from troop.world import Obstacles, Workspace
+
+
+def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
+    """The scenario for `seed`. Raises ScenarioError when it cannot be built."""
+    if config.layout is not None:
+        workspace, starts, goals, vehicle_goal, targets = generated_layout(
+            config.layout, stream(seed, "layout")
+        )
+    else:
+        workspace = box(config.workspace)
+        starts = np.asarray(config.starts, dtype=float).reshape(-1, 2)
+        goals = np.asarray(config.goals, dtype=float).reshape(-1, 2)
+        vehicle_goal = np.asarray(config.vehicle_goal, dtype=np.intp)
+        targets = goals[vehicle_goal]
+    check_inside(workspace, starts, "scenario.starts")
+    check_inside(workspace, goals, "scenario.goals")
+    region = workspace if config.obstacles.region is None else box(config.obstacles.region)
+    obstacles = place_obstacles(
+        config.obstacles,
+        region,
+        np.concatenate([starts, goals, targets]),
+        config.core_radius,
+        stream(seed, "obstacles"),
+    )
+    low, high = config.step_range
+    steps = stream(seed, "speeds").uniform(low, high, size=len(starts))
+    return Scenario(
+        name=config.name,
+        workspace=workspace,
+        obstacles=obstacles,
+        goals=goals,
+        starts=starts,
+        targets=targets,
+        vehicle_goal=vehicle_goal,
+        vehicle_group=vehicle_goal.copy(),
+        steps=steps,
+        vehicle_radius=config.vehicle_radius,
+        safe_distance=config.safe_distance,
+        goal_tolerance=config.goal_tolerance,
+        core_radius=config.core_radius,
+        max_steps=config.max_steps,
+        dt=config.dt,
+        clamp_at=config.clamp_at,
+    )
+
+
+def box(config: BoxConfig) -> Workspace:
+    return Workspace(np.asarray(config.lower, dtype=float), np.asarray(config.upper, dtype=float))
+
+
+def check_inside(workspace: Workspace, points: np.ndarray, key: str) -> None:
+    outside = np.flatnonzero(~workspace.contains(points))
+    if len(outside):
+        i = outside[0]
+        raise ScenarioError(
+            f"{key}[{i}]: expected a point inside the workspace "
+            f"{workspace.lower.tolist()}..{workspace.upper.tolist()}, got {points[i].tolist()}"
+        )
+
+
+def place_obstacles(
+    config: ObstaclesConfig,
+    region: Workspace,
+    keep_clear: np.ndarray,
+    core_radius: float,
+    rng: np.random.Generator,
+) -> Obstacles:
+    """The fixed obstacles plus `count` random ones, placed by rejection sampling.
+
+    A random obstacle (centre, c, v) is accepted when every start and goal is at least
+    core_radius * v + clearance from its centre and every obstacle already placed is at least
+    v + v_j + gap away (clustered peaks make pockets where the potential field gets stuck).
+    """
+    centres = [spec.centre for spec in config.fixed]
+    weights = [spec.weight for spec in config.fixed]
+    widths = [spec.width for spec in config.fixed]
+    tries = 0
+    while len(weights) < len(config.fixed) + config.count:
+        if tries == config.max_tries:
+            placed = len(weights) - len(config.fixed)
+            raise ScenarioError(
+                f"scenario.obstacles: placed only {placed} of {config.count} random obstacles "
+                f"in {config.max_tries} tries; expected room for them in the region "
+                f"{region.lower.tolist()}..{region.upper.tolist()} with gap={config.gap}, "
+                f"clearance={config.clearance}, width_range={list(config.width_range)} "
+                "(fewer or narrower obstacles, a smaller gap or a larger workspace)"
+            )
+        tries += 1
+        centre = rng.uniform(region.lower, region.upper)
+        weight = rng.uniform(*config.weight_range)
+        width = rng.uniform(*config.width_range)
+        if np.any(
+            np.linalg.norm(keep_clear - centre, axis=1) < core_radius * width + config.clearance
+        ):
+            continue
+        if centres:
+            apart = np.linalg.norm(np.asarray(centres) - centre, axis=1)
+            if np.any(apart < width + np.asarray(widths) + config.gap):
+                continue
+        centres.append(centre.tolist())
+        weights.append(weight)
+        widths.append(width)
+    return Obstacles(
+        np.asarray(centres, dtype=float).reshape(-1, 2),
+        np.asarray(weights, dtype=float),
+        np.asarray(widths, dtype=float),
+    )
+
+
+def generated_layout(
+    layout: LayoutConfig, rng: np.random.Generator
+) -> tuple[Workspace, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A square workspace sized for the troop, start slots along the bottom, goal areas on top.
+
+    Starts: a grid of slots `spacing` apart in the bottom third, shuffled among vehicles.
+    Goals: `n_groups` areas side by side in the top third; vehicle i belongs to group
+    i % n_groups and targets its own slot in that group's area. Returns
+    (workspace, starts, goals (group centres), vehicle_goal, targets).
+    """
+    m, g, s = layout.n_vehicles, layout.n_groups, layout.spacing
+    per_group = math.ceil(m / g)
+    group_cols = math.ceil(math.sqrt(per_group))
+    cols = group_cols * g
+    rows = math.ceil(m / cols)
+    group_rows = math.ceil(per_group / group_cols)
+    band = max(rows, group_rows) * s
+    side = max(cols * s, 3 * band + 4 * s)
+    lower = np.array([-side / 2, -side / 2])
+    workspace = Workspace(lower, -lower)
+    slot = (np.arange(cols) + 0.5) * (side / cols) - side / 2
+    start_slots = np.stack(np.meshgrid(slot, lower[1] + s + np.arange(rows) * s), -1).reshape(-1, 2)
+    starts = start_slots[rng.permutation(len(start_slots))[:m]]
+    vehicle_goal = np.arange(m) % g
+    rank = np.arange(m) // g  # place of the vehicle within its group
+    area = side / g
+    local_x = (np.arange(group_cols) - (group_cols - 1) / 2) * s
+    local_y = -lower[1] - s - np.arange(group_rows) * s
+    goal_slots = np.stack(np.meshgrid(local_x, local_y), -1).reshape(-1, 2)
+    centres_x = lower[0] + (np.arange(g) + 0.5) * area
+    goals = np.stack([centres_x, np.full(g, goal_slots[:, 1].mean())], axis=1)
+    targets = goal_slots[rank] + np.stack([centres_x[vehicle_goal], np.zeros(m)], axis=1)
+    return workspace, starts, goals, vehicle_goal, targets
