@@ -36,7 +36,9 @@ def safe_distance_shift(
     """
     if safe_distance <= 0.0 or len(positions) < 2:
         return positions
-    pairs = cKDTree(positions).query_pairs(safe_distance, output_type="ndarray")
+    pairs = cKDTree(positions, balanced_tree=False).query_pairs(
+        safe_distance, output_type="ndarray"
+    )
     if len(pairs) == 0:
         return positions
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]

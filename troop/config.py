@@ -43,6 +43,7 @@ class PlannerConfig:
     contour_radius: float = 1.0  # r: radius of the sampled contour
     w_obstacle: float = 1.0  # w1
     obstacle_combine: ObstacleCombine = ObstacleCombine.sum
+    obstacle_cutoff: float | None = 4.0  # drop obstacles beyond r + this many v_i (null: never)
     w_goal: float = 1.0  # w2
     goal_cost: GoalCost = GoalCost.distance
     w_neighbour: float = 1.0  # weight of the other vehicles' peaks (0 switches the term off)

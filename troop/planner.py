@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from troop.config import GoalCost, PlannerConfig
-from troop.world import Obstacles, obstacle_map
+from troop.config import GoalCost, ObstacleCombine, PlannerConfig
+from troop.world import Obstacles, peaks_on_contour
 
 
 @dataclass(frozen=True)
@@ -47,21 +47,71 @@ def sample_contour(positions: np.ndarray, directions: np.ndarray, radius: float)
     return positions[:, None, :] + radius * directions[None, :, :]
 
 
-def goal_cost(points: np.ndarray, targets: np.ndarray, kind: GoalCost) -> np.ndarray:
-    """(m, N, 2) points, (m, 2) targets -> (m, N) distance (paper) or squared distance (Passino)."""
-    diff = points - targets[:, None, :]
-    squared = np.einsum("mnk,mnk->mn", diff, diff)
-    return squared if kind is GoalCost.squared else np.sqrt(squared)
+def goal_cost(
+    positions: np.ndarray,
+    directions: np.ndarray,
+    radius: float,
+    targets: np.ndarray,
+    kind: GoalCost,
+) -> np.ndarray:
+    """(m, N) distance (paper) or squared distance (Passino) from each contour point to the goal.
+
+    ||p + r u - g||^2 = ||p - g||^2 + r^2 + 2 r (p - g).u
+    """
+    d = 2.0 * radius * (positions - targets)
+    squared = np.multiply(d[:, 0:1], directions[:, 0])
+    squared += d[:, 1:2] * directions[:, 1]
+    squared += (np.einsum("ij,ij->i", d, d) / (2.0 * radius) ** 2 + radius**2)[:, None]
+    np.maximum(squared, 0.0, out=squared)
+    return squared if kind is GoalCost.squared else np.sqrt(squared, out=squared)
+
+
+def obstacle_cost(
+    positions: np.ndarray,
+    directions: np.ndarray,
+    radius: float,
+    obstacles: Obstacles,
+    combine: ObstacleCombine,
+    cutoff: float | None,
+) -> np.ndarray:
+    """(m, N) M_p (eq. 12) at every contour point.
+
+    With a cutoff, an obstacle whose centre is farther than radius + cutoff * v_i from p_i is left
+    out; each one left out is below c_i exp(-cutoff^2) at every contour point.
+    """
+    m, n = len(positions), len(obstacles)
+    if cutoff is None:
+        near = np.ones((m, n), dtype=bool)
+    else:
+        gap = positions[:, None, :] - obstacles.centres[None, :, :]
+        near = np.einsum("mnk,mnk->mn", gap, gap) < (radius + cutoff * obstacles.widths) ** 2
+    owner, peak = np.nonzero(near)
+    return peaks_on_contour(
+        positions,
+        directions,
+        radius,
+        owner,
+        obstacles.centres[peak],
+        obstacles.widths[peak],
+        obstacles.weights[peak],
+        combine,
+    )
 
 
 def neighbour_pairs(positions: np.ndarray, predicted: np.ndarray, reach: float) -> np.ndarray:
-    """(K, 2) pairs (i, j), i != j, with ||p_i - q_j|| < reach, sorted by i then j (KD-tree)."""
-    pairs = cKDTree(positions).sparse_distance_matrix(
-        cKDTree(predicted), reach, output_type="ndarray"
+    """(K, 2) pairs (i, j), i != j, with ||p_i - q_j|| < reach, sorted by i then j (KD-tree).
+
+    Candidates come from one tree over the current positions, widened by the largest step
+    ||q_j - p_j||, then filtered exactly.
+    """
+    widest = np.sqrt(np.max(np.einsum("ij,ij->i", predicted - positions, predicted - positions)))
+    pairs = cKDTree(positions, balanced_tree=False).query_pairs(
+        reach + widest, output_type="ndarray"
     )
-    ij = np.stack([pairs["i"], pairs["j"]], axis=1).astype(np.intp)
-    ij = ij[ij[:, 0] != ij[:, 1]]
-    return ij[np.lexsort((ij[:, 1], ij[:, 0]))]
+    ij = np.concatenate([pairs, pairs[:, ::-1]]).astype(np.intp)
+    d = positions[ij[:, 0]] - predicted[ij[:, 1]]
+    ij = ij[np.einsum("kj,kj->k", d, d) < reach**2]
+    return ij[np.argsort(ij[:, 0] * len(positions) + ij[:, 1])]
 
 
 def neighbour_cost(
@@ -75,20 +125,23 @@ def neighbour_cost(
     """(m, N) sum over other vehicles j of exp(-||x_im - q_j||^2 / width^2).
 
     Peaks whose centre is farther than radius + cutoff * width from p_i are left out; each one
-    left out is below exp(-cutoff^2) at every contour point.
+    left out is below exp(-cutoff^2) at every contour point. Evaluated in float32 (the log keeps
+    float32 too): a kept peak's exponent is above -(2 radius / width + cutoff)^2, so its relative
+    error is below that bound plus one, times 2^-23 (8e-6 for the defaults).
     """
-    m, n = len(positions), len(directions)
-    cost = np.zeros((m, n))
     pairs = neighbour_pairs(positions, predicted, radius + cutoff * width)
-    if len(pairs) == 0:
-        return cost
-    d = positions[pairs[:, 0]] - predicted[pairs[:, 1]]  # (K, 2)
-    # ||d + r u_m||^2 = ||d||^2 + r^2 + 2 r d.u_m
-    z = d @ (directions.T * (-2.0 * radius / width**2))
-    z -= ((np.einsum("kj,kj->k", d, d) + radius**2) / width**2)[:, None]
-    rows, starts = np.unique(pairs[:, 0], return_index=True)
-    cost[rows] = np.add.reduceat(np.exp(z, out=z), starts, axis=0)
-    return cost
+    ones = np.ones(len(pairs))
+    return peaks_on_contour(
+        positions,
+        directions,
+        radius,
+        pairs[:, 0],
+        predicted[pairs[:, 1]],
+        width * ones,
+        ones,
+        ObstacleCombine.sum,
+        np.float32,
+    )
 
 
 def contour_costs(
@@ -100,9 +153,11 @@ def contour_costs(
 ) -> CostTerms:
     """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
     directions = unit_vectors(contour_angles(planner.n_directions))
-    points = sample_contour(positions, directions, planner.contour_radius)
-    goal = planner.w_goal * goal_cost(points, targets, planner.goal_cost)
-    obstacle = planner.w_obstacle * obstacle_map(points, obstacles, planner.obstacle_combine)
+    r = planner.contour_radius
+    goal = planner.w_goal * goal_cost(positions, directions, r, targets, planner.goal_cost)
+    obstacle = planner.w_obstacle * obstacle_cost(
+        positions, directions, r, obstacles, planner.obstacle_combine, planner.obstacle_cutoff
+    )
     if planner.w_neighbour == 0.0:
         neighbour = np.zeros_like(goal)
     else:

@@ -49,3 +49,21 @@ class Recorders:
     def close(self, outcome: RunOutcome) -> None:
         for recorder in self.recorders:
             recorder.close(outcome)
+
+
+class TrajectoryRecorder:
+    """Keeps every pose in memory: (K+1, m, 2) positions after `close` (for studies and tests)."""
+
+    def __init__(self) -> None:
+        self.poses: list[np.ndarray] = []
+        self.outcome: RunOutcome | None = None
+
+    def record(self, step: StepRecord) -> None:
+        self.poses.append(step.positions.copy())
+
+    def close(self, outcome: RunOutcome) -> None:
+        self.outcome = outcome
+
+    @property
+    def positions(self) -> np.ndarray:
+        return np.stack(self.poses)

@@ -4,13 +4,27 @@ python -m troop.run scenario=two_groups seed=3
 python -m troop.run -m seed='range(0,50)' planner.n_directions=36,72
 """
 
+# ruff: noqa: E402  (Ctrl-C is taken over before the slow imports below)
 from __future__ import annotations
 
+import signal
+import sys
+
+
+def interrupted_while_starting(signum: int, frame: object) -> None:
+    """Ctrl-C during the imports or Hydra's composition: nothing to finish, so no traceback."""
+    print("troop: error: interrupted before the run started; no run.mcap written", file=sys.stderr)
+    raise SystemExit(130)
+
+
+if __name__ == "__main__":  # the CLI only: importing troop.run leaves Ctrl-C alone
+    signal.signal(signal.SIGINT, interrupted_while_starting)
+
+import dataclasses
 import importlib.util
 import json
 import logging
 import os
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +32,7 @@ import hydra
 from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from troop.config import Config
 from troop.errors import UserError
@@ -50,14 +64,44 @@ class RefuseUsedRunFolder(Callback):
         if used:
             fail(f"run folder {folder} already holds {used[0]}; choose another hydra.run.dir")
 
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        # Hydra writes each job's .hydra/ before the job starts: check the whole sweep first.
+        folder = Path(config.hydra.sweep.dir)
+        used = [path for name in RUN_FILES for path in sorted(folder.rglob(name))]
+        if used:
+            fail(
+                f"sweep folder {folder} already holds {used[0].relative_to(folder)}; "
+                "choose another hydra.sweep.dir"
+            )
+
 
 def fail(message: str, code: int = 2) -> None:
     print(f"troop: error: {message}", file=sys.stderr)
     sys.exit(code)
 
 
+def check_known_keys(node: Any, key: str = "") -> None:
+    """Refuse keys the schema does not declare: `+planner.foo=1` would be ignored silently."""
+    if isinstance(node, DictConfig):
+        schema = OmegaConf.get_type(node)
+        typed = dataclasses.is_dataclass(schema)
+        declared = {f.name for f in dataclasses.fields(schema)} if typed else set()
+        for name in node:
+            path = f"{key}.{name}" if key else str(name)
+            if typed and name not in declared:
+                raise UserError(
+                    f"{path}: unknown key ({schema.__name__} has no {name!r}); "
+                    "a '+' or '++' override adds a key that troop never reads"
+                )
+            check_known_keys(node[name], path)  # None for an unset optional section
+    elif isinstance(node, ListConfig):
+        for i, item in enumerate(node):
+            check_known_keys(item, f"{key}[{i}]")
+
+
 def run(cfg: DictConfig, out_dir: Path) -> RunSummary:
     """Run the composed config `cfg` (without Hydra's own section), writing into `out_dir`."""
+    check_known_keys(cfg)
     config: Config = OmegaConf.to_object(cfg)
     validate(config)
     scenario = build_scenario(config.scenario, config.seed)
@@ -110,13 +154,18 @@ def describe(summary: RunSummary) -> str:
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="config")
 def main(cfg: DictConfig) -> None:
+    if signal.getsignal(signal.SIGINT) is interrupted_while_starting:
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # simulate() finishes run.mcap
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         run(cfg, out_dir)
     except UserError as error:
         fail(str(error))
     except KeyboardInterrupt:
-        fail(f"interrupted; {out_dir / 'run.mcap'} is finished and marked incomplete", 130)
+        mcap = out_dir / "run.mcap"
+        if not mcap.exists():
+            fail("interrupted before the run started; no run.mcap written", 130)
+        fail(f"interrupted; {mcap} is finished and marked incomplete", 130)
 
 
 if __name__ == "__main__":

@@ -52,6 +52,8 @@ def check_planner(planner: PlannerConfig) -> None:
     at_least(planner.w_neighbour, 0.0, "planner.w_neighbour")
     positive(planner.neighbour_width, "planner.neighbour_width")
     positive(planner.neighbour_cutoff, "planner.neighbour_cutoff")
+    if planner.obstacle_cutoff is not None:
+        positive(planner.obstacle_cutoff, "planner.obstacle_cutoff")
     at_least(planner.perturbation.fraction, 0.0, "planner.perturbation.fraction")
 
 

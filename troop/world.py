@@ -6,9 +6,11 @@ M_p(x) = max_i c_i exp(-||x - x_s^i||^2 / v_i^2)            (Passino, `max`)
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
 
 from troop.config import ObstacleCombine
 
@@ -36,38 +38,81 @@ class Obstacles:
     def __len__(self) -> int:
         return len(self.weights)
 
-    def exponent_matrix(self) -> np.ndarray:
-        """(4, n) W with [x, y, x^2+y^2, 1] @ W = ln c_i - ||x - x_s^i||^2 / v_i^2.
 
-        Expanding the square turns every peak's exponent into one matrix product.
-        """
-        inv_v2 = 1.0 / self.widths**2
-        w = np.empty((4, len(self)))
-        w[0:2] = 2.0 * self.centres.T * inv_v2
-        w[2] = -inv_v2
-        w[3] = np.log(self.weights) - np.sum(self.centres**2, axis=1) * inv_v2
-        return w
+EXPONENT_FLOOR = -700.0  # exp(-700) ~ 1e-304: keeps exp out of float64's slow underflow path
+BLOCK_VALUES = 1 << 16  # (rows x N) values per block: 512 KiB, so a block's passes stay in cache
 
 
-def gaussian_exponents(points: np.ndarray, exponent_matrix: np.ndarray) -> np.ndarray:
-    """(k, 2) points and a (4, n) exponent matrix -> (k, n) peak exponents."""
-    augmented = np.empty((len(points), 4))
-    augmented[:, 0:2] = points
-    augmented[:, 2] = np.einsum("ij,ij->i", points, points)
-    augmented[:, 3] = 1.0
-    return augmented @ exponent_matrix
+def peaks_on_contour(
+    centres: np.ndarray,
+    directions: np.ndarray,
+    radius: float,
+    owner: np.ndarray,
+    peaks: np.ndarray,
+    widths: np.ndarray,
+    weights: np.ndarray,
+    combine: ObstacleCombine,
+    dtype: type = np.float64,
+) -> np.ndarray:
+    """Gaussian peaks c exp(-||x - x_s||^2 / v^2) at contour points x = p_i + r u_m -> (m, N).
+
+    centres (m, 2) p_i, directions (N, 2) u_m. Each of the K peaks belongs to one vehicle:
+    owner (K,) sorted ascending, peaks (K, 2) x_s, widths (K,) v, weights (K,) c > 0. A vehicle's
+    peaks are summed (eq. 12) or the largest is taken (Passino); a vehicle with none scores 0.
+    The exponent is affine in u: ln c - (||d||^2 + r^2)/v^2 - (2 r / v^2) d.u with d = p - x_s.
+    Rows are processed in cache-sized blocks that never split a vehicle's peaks. With
+    dtype=float32 the per-point work runs in single precision (exponents come from float64
+    slopes and offsets; each peak's relative error stays below (|z| + 1) * 2^-23).
+    """
+    cost = np.zeros((len(centres), len(directions)))
+    if len(owner) == 0:
+        return cost
+    d = centres[owner] - peaks
+    inv_v2 = 1.0 / widths**2
+    affine = np.empty((len(owner), 3))  # z = [slope_x, slope_y, offset] @ [u_x; u_y; 1]
+    affine[:, 0:2] = d * (-2.0 * radius * inv_v2)[:, None]
+    affine[:, 2] = np.log(weights) - (np.einsum("kj,kj->k", d, d) + radius**2) * inv_v2
+    floor = bool(np.any(affine[:, 2] - np.hypot(affine[:, 0], affine[:, 1]) < EXPONENT_FLOOR))
+    basis = np.vstack([directions.T, np.ones(len(directions))]).astype(dtype)
+    affine = affine.astype(dtype)
+    rows, starts = np.unique(owner, return_index=True)
+    block = max(1, BLOCK_VALUES // len(directions))
+    cuts = np.searchsorted(starts, np.arange(0, len(owner), block))
+    cuts = np.unique(np.append(starts[cuts], len(owner)))
+    buffer = np.empty((np.diff(cuts).max(), len(directions)), dtype=dtype)
+    for lo, hi in itertools.pairwise(cuts):
+        z = np.matmul(affine[lo:hi], basis, out=buffer[: hi - lo])
+        if floor:
+            np.maximum(z, EXPONENT_FLOOR, out=z)
+        first, last = np.searchsorted(starts, [lo, hi])
+        local = starts[first:last] - lo
+        if combine is ObstacleCombine.max:
+            cost[rows[first:last]] = np.exp(np.maximum.reduceat(z, local, axis=0))
+        else:
+            np.exp(z, out=z)
+            members = csr_matrix(
+                (np.ones(hi - lo, dtype), np.arange(hi - lo), np.append(local, hi - lo)),
+                shape=(len(local), hi - lo),
+            )
+            cost[rows[first:last]] = members @ z
+    return cost
 
 
 def obstacle_map(points: np.ndarray, obstacles: Obstacles, combine: ObstacleCombine) -> np.ndarray:
     """M_p at (..., 2) points -> (...): eq. (12) for `sum`, the largest peak for `max`."""
     flat = points.reshape(-1, 2)
-    if len(obstacles) == 0:
-        return np.zeros(points.shape[:-1])
-    z = gaussian_exponents(flat, obstacles.exponent_matrix())
-    if combine is ObstacleCombine.max:
-        values = np.exp(z.max(axis=1))
-    else:
-        values = np.exp(z, out=z) @ np.ones(len(obstacles))
+    n = len(obstacles)
+    owner = np.repeat(np.arange(len(flat)), n)
+    values = peaks_on_contour(
+        flat,
+        np.array([[1.0, 0.0]]),
+        0.0,
+        owner,
+        np.tile(obstacles.centres, (len(flat), 1)),
+        np.tile(obstacles.widths, len(flat)),
+        np.tile(obstacles.weights, len(flat)),
+        combine,
+    )
     return values.reshape(points.shape[:-1])
 
 

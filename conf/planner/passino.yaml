@@ -3,6 +3,7 @@ n_directions: 16
 contour_radius: 1.0
 w_obstacle: 1.0
 obstacle_combine: max
+obstacle_cutoff: null   # every obstacle, always (exact)
 w_goal: 1.0e-4
 goal_cost: squared
 w_neighbour: 0.0

@@ -66,6 +66,7 @@ def world_metadata(scenario: Scenario, planner: dict[str, Any]) -> dict[str, str
         "contour_radius": planner["contour_radius"],
         "w_obstacle": planner["w_obstacle"],
         "obstacle_combine": planner["obstacle_combine"],
+        "obstacle_cutoff": planner["obstacle_cutoff"],
         "w_goal": planner["w_goal"],
         "goal_cost": planner["goal_cost"],
         "w_neighbour": planner["w_neighbour"],
