@@ -97,6 +97,12 @@ def test_goal_cost_at_the_goal_itself_is_zero_not_nan():
 # --- neighbour term --------------------------------------------------------------------------
 
 
+def neighbour_rtol(radius: float, width: float, cutoff: float, terms: int = 1) -> float:
+    """The documented accuracy of the (float32) neighbour term: a kept peak's relative error is
+    below ((2 r / w + cutoff)^2 + 1) 2^-23; summing `terms` peaks adds at most terms * 2^-24."""
+    return ((2.0 * radius / width + cutoff) ** 2 + 1.0) * 2.0**-23 + terms * 2.0**-24
+
+
 def brute_neighbour_cost(positions, predicted, n, radius, width, reach=math.inf):
     """Double loop over every vehicle i and every OTHER vehicle j (plain math)."""
     m = len(positions)
@@ -121,12 +127,17 @@ def test_neighbour_cost_matches_a_brute_force_double_loop():
     rng = np.random.default_rng(3)
     positions = rng.uniform(-2.0, 2.0, size=(7, 2))
     predicted = positions + rng.uniform(-0.2, 0.2, size=(7, 2))
-    n, radius, width = 12, 1.0, 0.8
-    # cutoff large enough that every vehicle is within reach of every other one
-    got = neighbour_cost(positions, predicted, unit_vectors(contour_angles(n)), radius, width, 50.0)
+    n, radius, width, cutoff = 12, 1.0, 0.8, 7.0
+    # reach 1 + 7 * 0.8 = 6.6: every vehicle is within reach of every other one
+    assert max(math.dist(p, q) for p in positions for q in predicted) < radius + cutoff * width
+    got = neighbour_cost(
+        positions, predicted, unit_vectors(contour_angles(n)), radius, width, cutoff
+    )
     expected = brute_neighbour_cost(positions.tolist(), predicted.tolist(), n, radius, width)
     assert got.shape == (7, n)
-    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-300)
+    rtol = neighbour_rtol(radius, width, cutoff, terms=6)
+    np.testing.assert_allclose(got, expected, rtol=rtol, atol=1e-30)
+    assert np.all(got > 0.0)
 
 
 def test_neighbour_cost_brute_force_with_the_cutoff_in_a_spread_troop():
@@ -140,8 +151,10 @@ def test_neighbour_cost_brute_force_with_the_cutoff_in_a_spread_troop():
     expected = brute_neighbour_cost(
         positions.tolist(), predicted.tolist(), n, radius, width, radius + cutoff * width
     )
-    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-300)
-    assert np.count_nonzero(got.sum(axis=1)) > 0  # the case is not trivially empty
+    rtol = neighbour_rtol(radius, width, cutoff, terms=29)
+    np.testing.assert_allclose(got, expected, rtol=rtol, atol=1e-30)
+    # the case is not trivial: some vehicles have neighbours within reach, some have none
+    assert 0 < np.count_nonzero(got.sum(axis=1)) < len(positions)  # the case is not trivially empty
 
 
 def test_neighbour_cost_excludes_the_vehicle_itself():
@@ -174,7 +187,7 @@ def test_neighbour_cost_cutoff_outside_contributes_nothing_inside_contributes_ex
         theta = k * 2.0 * math.pi / n
         x, y = radius * math.cos(theta), radius * math.sin(theta)
         expected = math.exp(-((x - qx) ** 2 + (y - qy) ** 2) / width**2)
-        assert got[0, k] == pytest.approx(expected, rel=1e-12)
+        assert got[0, k] == pytest.approx(expected, rel=neighbour_rtol(radius, width, cutoff))
 
 
 def test_neighbour_cost_counts_a_neighbour_predicted_exactly_on_top_of_the_vehicle():
@@ -182,7 +195,8 @@ def test_neighbour_cost_counts_a_neighbour_predicted_exactly_on_top_of_the_vehic
     positions = np.array([[0.0, 0.0], [5.0, 5.0]])
     predicted = np.array([[9.0, 9.0], [0.0, 0.0]])
     got = neighbour_cost(positions, predicted, unit_vectors(contour_angles(8)), 1.0, 0.5, 4.0)
-    assert got[0] == pytest.approx(np.full(8, math.exp(-1.0 / 0.25)), rel=1e-12)
+    rtol = neighbour_rtol(1.0, 0.5, 4.0)
+    assert got[0] == pytest.approx(np.full(8, math.exp(-1.0 / 0.25)), rel=rtol)
     assert np.all(got[1] == 0.0)  # q_0 = (9,9) is > 1 + 4*0.5 from p_1 = (5,5)
 
 
@@ -199,7 +213,7 @@ def planner(**overrides) -> PlannerConfig:
         "goal_cost": GoalCost.distance,
         "w_neighbour": 5.0,
         "neighbour_width": 0.7,
-        "neighbour_cutoff": 50.0,
+        "neighbour_cutoff": 4.0,
         "perturbation": PerturbationConfig(enabled=False),
     }
     base.update(overrides)
@@ -226,8 +240,11 @@ def test_contour_costs_terms_are_weighted_and_composite_is_their_sum(combine, ki
     positions = np.array([[0.3, 0.1], [1.0, -1.0], [-0.5, 0.8]])
     predicted = positions + np.array([[0.1, 0.0], [0.0, -0.1], [0.05, 0.05]])
     targets = np.array([[4.0, 4.0], [-3.0, 2.0], [0.0, -5.0]])
-    config = planner(obstacle_combine=combine, goal_cost=kind)
+    config = planner(obstacle_combine=combine, goal_cost=kind, obstacle_cutoff=None)
     n, r = config.n_directions, config.contour_radius
+    # every neighbour within reach (1 + 4 * 0.7), so the brute force needs no cutoff
+    assert max(math.dist(p, q) for p in positions for q in predicted) < r + 4.0 * 0.7
+    rtol = neighbour_rtol(r, config.neighbour_width, config.neighbour_cutoff, terms=2)
     terms = contour_costs(positions, predicted, targets, obs, config)
 
     nb = brute_neighbour_cost(
@@ -246,8 +263,11 @@ def test_contour_costs_terms_are_weighted_and_composite_is_their_sum(combine, ki
             goal, obstacle, neighbour = 3.0 * g, 2.0 * m_p, 5.0 * nb[i][k]
             assert terms.goal[i, k] == pytest.approx(goal, rel=1e-10)
             assert terms.obstacle[i, k] == pytest.approx(obstacle, rel=1e-10)
-            assert terms.neighbour[i, k] == pytest.approx(neighbour, rel=1e-10, abs=1e-300)
-            assert terms.composite[i, k] == pytest.approx(goal + obstacle + neighbour, rel=1e-10)
+            assert terms.neighbour[i, k] == pytest.approx(neighbour, rel=rtol, abs=1e-30)
+            assert terms.composite[i, k] == pytest.approx(goal + obstacle + neighbour, rel=rtol)
+    np.testing.assert_allclose(
+        terms.composite, terms.goal + terms.obstacle + terms.neighbour, rtol=1e-15
+    )
     assert np.any(terms.neighbour > 1e-3)  # the neighbour term is really exercised
 
 
@@ -280,7 +300,13 @@ def test_obstacle_cutoff_drops_far_peaks_and_keeps_near_ones_exactly(combine):
     )
     positions = np.zeros((1, 2))
     targets = np.array([[0.0, 10.0]])
-    only = {"w_goal": 0.0, "w_neighbour": 0.0, "w_obstacle": 1.0, "obstacle_combine": combine}
+    only = {
+        "n_directions": n,
+        "w_goal": 0.0,
+        "w_neighbour": 0.0,
+        "w_obstacle": 1.0,
+        "obstacle_combine": combine,
+    }
     cut = contour_costs(positions, positions, targets, obs, planner(obstacle_cutoff=2.0, **only))
     full = contour_costs(positions, positions, targets, obs, planner(obstacle_cutoff=None, **only))
     for k in range(n):

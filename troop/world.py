@@ -77,8 +77,8 @@ def peaks_on_contour(
     affine = affine.astype(dtype)
     rows, starts = np.unique(owner, return_index=True)
     block = max(1, BLOCK_VALUES // len(directions))
-    cuts = np.searchsorted(starts, np.arange(0, len(owner), block))
-    cuts = np.unique(np.append(starts[cuts], len(owner)))
+    bounds = np.append(starts, len(owner))  # block edges: the first group start at or after each
+    cuts = np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
     buffer = np.empty((np.diff(cuts).max(), len(directions)), dtype=dtype)
     for lo, hi in itertools.pairwise(cuts):
         z = np.matmul(affine[lo:hi], basis, out=buffer[: hi - lo])

@@ -1,7 +1,8 @@
 """`troop.CostVectors`: the per-step cost vectors of every vehicle, as a protobuf message.
 
-Built from a descriptor in code (no protoc step). Flat repeated fields keep it plottable in
-Foxglove, e.g. `/vehicles/costs.vehicles[0].composite[5]`.
+Built from a descriptor in code (no protoc step). `chosen` is fixed32 so that every entry has the
+same size and a step's entries can be encoded as one block (`troop.record.wire`). Flat repeated
+fields keep it plottable in Foxglove, e.g. `/vehicles/costs.vehicles[0].composite[5]`.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ def _file_descriptor() -> descriptor_pb2.FileDescriptorProto:
     vehicle = proto.message_type.add(name="VehicleCosts")
     for number, name in enumerate(("goal", "obstacle", "neighbour", "composite"), start=1):
         vehicle.field.add(name=name, number=number, type=_F.TYPE_FLOAT, label=_F.LABEL_REPEATED)
-    vehicle.field.add(name="chosen", number=5, type=_F.TYPE_UINT32, label=_F.LABEL_OPTIONAL)
+    vehicle.field.add(name="chosen", number=5, type=_F.TYPE_FIXED32, label=_F.LABEL_OPTIONAL)
     vehicle.field.add(name="arrived", number=6, type=_F.TYPE_BOOL, label=_F.LABEL_OPTIONAL)
     costs = proto.message_type.add(name="CostVectors")
     costs.field.add(

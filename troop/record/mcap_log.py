@@ -29,6 +29,7 @@ from mcap_protobuf.schema import register_schema
 
 from troop.config import ObstacleCombine
 from troop.planner import contour_angles
+from troop.record import wire
 from troop.record.cost_schema import CostVectors
 from troop.recorder import RunOutcome, StepRecord
 from troop.simulation import Scenario
@@ -112,10 +113,12 @@ class McapRecorder:
         return Timestamp(seconds=self.log_time(k) // 10**9, nanos=self.log_time(k) % 10**9)
 
     def write(self, topic: str, k: int, message: Any) -> None:
+        """Add a message (a protobuf object, or its encoded bytes) at the log time of step k."""
+        data = message if isinstance(message, bytes) else message.SerializeToString()
         self.writer.add_message(
             self.channels[topic],
             log_time=self.log_time(k),
-            data=message.SerializeToString(),
+            data=data,
             publish_time=self.log_time(k),
             sequence=self.sequence[topic],
         )
@@ -177,34 +180,9 @@ class McapRecorder:
 
     def record(self, step: StepRecord) -> None:
         k = step.step
-        half = 0.5 * step.headings
-        poses = PosesInFrame(timestamp=self.stamp(k), frame_id=FRAME)
-        for (x, y), qz, qw in zip(
-            step.positions.tolist(), np.sin(half).tolist(), np.cos(half).tolist(), strict=True
-        ):
-            poses.poses.add(position=Vector3(x=x, y=y), orientation=Quaternion(z=qz, w=qw))
-        self.write("/vehicles/poses", k, poses)
+        self.write("/vehicles/poses", k, pose_bytes(self.stamp(k), step))
         if step.costs is not None:
-            self.write("/vehicles/costs", k, self.cost_message(step))
-
-    def cost_message(self, step: StepRecord) -> Any:
-        c = step.costs
-        message = CostVectors(timestamp=self.stamp(step.step), step=step.step)
-        terms = [
-            t.astype(np.float32).tolist() for t in (c.goal, c.obstacle, c.neighbour, c.composite)
-        ]
-        for goal, obstacle, neighbour, composite, chosen, arrived in zip(
-            *terms, c.chosen.tolist(), step.arrived.tolist(), strict=True
-        ):
-            message.vehicles.add(
-                goal=goal,
-                obstacle=obstacle,
-                neighbour=neighbour,
-                composite=composite,
-                chosen=chosen,
-                arrived=arrived,
-            )
-        return message
+            self.write("/vehicles/costs", k, cost_bytes(self.stamp(k), step))
 
     def close(self, outcome: RunOutcome) -> None:
         status = {
@@ -217,3 +195,53 @@ class McapRecorder:
             self.writer.finish()
         finally:
             self.file.close()
+
+
+def pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
+    """foxglove.PosesInFrame of pose k, the poses encoded as one block."""
+    m = len(step.positions)
+    zeros = np.zeros(m)
+    half = 0.5 * step.headings
+    position = wire.submessages(
+        1,
+        np.hstack(
+            [
+                wire.doubles(1, step.positions[:, 0]),
+                wire.doubles(2, step.positions[:, 1]),
+                wire.doubles(3, zeros),
+            ]
+        ),
+    )
+    orientation = wire.submessages(
+        2,
+        np.hstack(
+            [
+                wire.doubles(1, zeros),
+                wire.doubles(2, zeros),
+                wire.doubles(3, np.sin(half)),
+                wire.doubles(4, np.cos(half)),
+            ]
+        ),
+    )
+    poses = wire.submessages(3, np.hstack([position, orientation]))
+    return PosesInFrame(timestamp=stamp, frame_id=FRAME).SerializeToString() + poses.tobytes()
+
+
+def cost_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
+    """troop.CostVectors of step k, the vehicles' entries encoded as one block."""
+    c = step.costs
+    vehicles = wire.submessages(
+        3,
+        np.hstack(
+            [
+                wire.packed_floats(1, c.goal),
+                wire.packed_floats(2, c.obstacle),
+                wire.packed_floats(3, c.neighbour),
+                wire.packed_floats(4, c.composite),
+                wire.fixed32s(5, c.chosen),
+                wire.bools(6, step.arrived),
+            ]
+        ),
+    )
+    header = CostVectors(timestamp=stamp, step=step.step).SerializeToString()
+    return header + vehicles.tobytes()
