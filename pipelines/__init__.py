@@ -1,1 +1,1 @@
-"""Post-processing stages: they read run logs (run.mcap is the source of truth), never the simulator."""
+"""Post-processing stages: they read run logs (run.mcap is the source of truth), not the sim."""

@@ -200,6 +200,14 @@ def test_neighbour_cost_counts_a_neighbour_predicted_exactly_on_top_of_the_vehic
     assert np.all(got[1] == 0.0)  # q_0 = (9,9) is > 1 + 4*0.5 from p_1 = (5,5)
 
 
+def test_neighbour_cost_coincident_vehicles_each_see_all_the_others():
+    # three vehicles on one spot: each sees the other two peaks at distance r, not its own
+    positions = np.array([[1.0, 1.0], [1.0, 1.0], [1.0, 1.0]])
+    got = neighbour_cost(positions, positions, unit_vectors(contour_angles(4)), 1.0, 0.5, 4.0)
+    rtol = neighbour_rtol(1.0, 0.5, 4.0, terms=2)
+    np.testing.assert_allclose(got, np.full((3, 4), 2.0 * math.exp(-4.0)), rtol=rtol)
+
+
 # --- contour_costs ---------------------------------------------------------------------------
 
 
@@ -223,7 +231,9 @@ def planner(**overrides) -> PlannerConfig:
 def world() -> tuple[Obstacles, list]:
     spec = [((0.0, 2.0), 4.0, 1.0), ((-1.5, -0.5), 6.0, 1.8), ((2.0, 0.5), 1.5, 0.6)]
     obs = Obstacles(
-        np.array([s[0] for s in spec]), np.array([s[1] for s in spec]), np.array([s[2] for s in spec])
+        np.array([s[0] for s in spec]),
+        np.array([s[1] for s in spec]),
+        np.array([s[2] for s in spec]),
     )
     return obs, spec
 
@@ -247,9 +257,7 @@ def test_contour_costs_terms_are_weighted_and_composite_is_their_sum(combine, ki
     rtol = neighbour_rtol(r, config.neighbour_width, config.neighbour_cutoff, terms=2)
     terms = contour_costs(positions, predicted, targets, obs, config)
 
-    nb = brute_neighbour_cost(
-        positions.tolist(), predicted.tolist(), n, r, config.neighbour_width
-    )
+    nb = brute_neighbour_cost(positions.tolist(), predicted.tolist(), n, r, config.neighbour_width)
     for i, (px, py) in enumerate(positions.tolist()):
         for k in range(n):
             theta = k * 2.0 * math.pi / n

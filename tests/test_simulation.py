@@ -11,7 +11,9 @@ import pytest
 
 from troop.config import (
     BoxConfig,
+    ClampAt,
     ObstaclesConfig,
+    ObstacleSpec,
     PerturbationConfig,
     PlannerConfig,
     ScenarioConfig,
@@ -23,7 +25,14 @@ from troop.scenario import build_scenario
 from troop.seeding import stream
 from troop.simulation import simulate
 
-PASSINO_OBSTACLES = [(20.0, 15.0), (8.0, 10.0), (10.0, 10.0), (12.0, 10.0), (24.0, 20.0), (18.0, 20.0)]
+PASSINO_OBSTACLES = [
+    (20.0, 15.0),
+    (8.0, 10.0),
+    (10.0, 10.0),
+    (12.0, 10.0),
+    (24.0, 20.0),
+    (18.0, 20.0),
+]
 
 
 def run(scenario, planner, seed):
@@ -45,7 +54,9 @@ def passino_path() -> list[tuple[float, float]]:
         for m in range(1, ns + 1):
             theta = (m - 1) * 2.0 * math.pi / ns
             px, py = x + r * math.cos(theta), y + r * math.sin(theta)
-            j_o = max(math.exp(-0.8 * ((px - ox) ** 2 + (py - oy) ** 2)) for ox, oy in PASSINO_OBSTACLES)
+            j_o = max(
+                math.exp(-0.8 * ((px - ox) ** 2 + (py - oy) ** 2)) for ox, oy in PASSINO_OBSTACLES
+            )
             j_g = (px - goal[0]) ** 2 + (py - goal[1]) ** 2
             j = w1 * j_o + w2 * j_g
             if j < best_j:  # strict: the first minimum wins
@@ -189,7 +200,9 @@ def test_arrived_vehicle_holds_still_and_run_ends_when_all_arrived():
     # vehicle 1 moved up to step 6, then held exactly still
     np.testing.assert_allclose(positions[6, 1], [8.0, -8.0 + 0.6], atol=1e-9)
     assert np.all(positions[6:, 1] == positions[6, 1])
-    assert math.dist(positions[6, 1], (8.0, -6.45)) <= 1.0 < math.dist(positions[5, 1], (8.0, -6.45))
+    assert (
+        math.dist(positions[6, 1], (8.0, -6.45)) <= 1.0 < math.dist(positions[5, 1], (8.0, -6.45))
+    )
 
 
 def test_arrived_vehicle_holds_still_with_perturbation_on():
@@ -216,6 +229,30 @@ def test_without_tolerance_the_run_takes_max_steps():
     assert summary.outcome.reason == "max_steps"
     assert summary.arrival_step.tolist() == [-1, -1]
     assert recorder.positions.shape == (31, 2, 2)
+
+
+@pytest.mark.parametrize("clamp_at", list(ClampAt))
+def test_positions_are_clipped_into_the_workspace(clamp_at):
+    # the goal sits on the right edge: the vehicle keeps stepping over it
+    config = arrival_scenario(
+        starts=[[9.5, 0.0]],
+        goals=[[10.0, 0.0]],
+        vehicle_goal=[0],
+        goal_tolerance=None,
+        max_steps=20,
+        clamp_at=clamp_at,
+    )
+    planner = PlannerConfig(perturbation=PerturbationConfig(enabled=False))
+    summary, recorder = run(build_scenario(config, 0), planner, 0)
+    x = recorder.positions[:, 0, 0]
+    assert summary.steps == 20
+    assert x[:-1].max() == pytest.approx(10.0, abs=1e-9)  # it does reach the edge
+    if clamp_at is ClampAt.start:
+        # clipped before every step's planning: every planned-from pose is inside
+        assert np.all(x[:-1] <= 10.0)
+        assert x[-1] <= 10.0 + 0.1 + 1e-9
+    else:
+        assert np.all(x <= 10.0)
 
 
 # --- random obstacles ----------------------------------------------------------------------------
@@ -263,10 +300,8 @@ def test_swarm_obstacles_honour_the_placement_rule(compose_config, seed):
 
 
 def test_random_obstacles_keep_the_gap_to_fixed_ones():
-    fixed = [{"centre": [0.0, 0.0], "weight": 3.0, "width": 2.0}]
-    from troop.config import ObstacleSpec
-
-    obstacles = ObstaclesConfig(count=5, fixed=[ObstacleSpec(**spec) for spec in fixed])
+    fixed = ObstacleSpec(centre=[0.0, 0.0], weight=3.0, width=2.0)
+    obstacles = ObstaclesConfig(count=5, fixed=[fixed])
     config = arrival_scenario(obstacles=obstacles, starts=[[-9.0, -9.0]], goals=[[9.0, 9.0]])
     config.vehicle_goal = [0]
     for seed in range(4):

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import Any
 
 
 class ObstacleCombine(Enum):
@@ -90,8 +91,10 @@ class LayoutConfig:
 class ScenarioConfig:
     name: str = "custom"
     workspace: BoxConfig | None = None  # null only with a generated layout (sized to fit)
-    starts: list[list[float]] = field(default_factory=list)  # [[x, y], ...] one per vehicle
-    goals: list[list[float]] = field(default_factory=list)  # [[x, y], ...] one per goal
+    # Points are list[list[Any]]: OmegaConf 2.3 refuses whole numbers when merging into
+    # list[list[float]]; `validate` checks that each point is two numbers.
+    starts: list[list[Any]] = field(default_factory=list)  # [[x, y], ...] one per vehicle
+    goals: list[list[Any]] = field(default_factory=list)  # [[x, y], ...] one per goal
     vehicle_goal: list[int] = field(default_factory=list)  # goal index of each vehicle
     layout: LayoutConfig | None = None  # generate starts/goals instead of listing them
     step_range: list[float] = field(default_factory=lambda: [0.1, 0.2])  # lambda_i ~ U[lo, hi]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from troop.config import BoxConfig, Config, ObstaclesConfig, PlannerConfig, ScenarioConfig
@@ -31,8 +32,9 @@ def ordered_range(values: Sequence[float], key: str, low: float = 0.0) -> None:
 
 
 def point(values: Sequence[float], key: str) -> None:
-    if len(values) != 2:
-        raise ConfigError(key, "a point [x, y]", list(values))
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+    if len(values) != 2 or not numbers or not all(math.isfinite(v) for v in values):
+        raise ConfigError(key, "a point [x, y] of two finite numbers", list(values))
 
 
 def check_box(config: BoxConfig, key: str) -> None:

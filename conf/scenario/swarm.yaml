@@ -11,7 +11,7 @@ vehicle_radius: 0.25
 safe_distance: 0.8
 goal_tolerance: 1.0
 core_radius: 1.0
-max_steps: 200
+max_steps: 2000
 dt: 0.1
 clamp_at: end
 obstacles:

@@ -1,0 +1,1 @@
+"""Recorders: one module per output format, all fed through `troop.recorder.Recorder`."""

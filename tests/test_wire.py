@@ -1,0 +1,69 @@
+"""The numpy protobuf encoder against the protobuf library's own parser and encoder."""
+
+import numpy as np
+from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
+from google.protobuf.timestamp_pb2 import Timestamp
+
+from troop.planner import CostTerms
+from troop.record import wire
+from troop.record.cost_schema import CostVectors
+from troop.record.mcap_log import cost_bytes, pose_bytes
+from troop.recorder import StepRecord
+
+
+def test_varint_matches_the_protobuf_examples():
+    assert wire.varint(0) == b"\x00"
+    assert wire.varint(1) == b"\x01"
+    assert wire.varint(127) == b"\x7f"
+    assert wire.varint(150) == b"\x96\x01"  # the protobuf documentation's example
+    assert wire.varint(300) == b"\xac\x02"
+
+
+def step_record(m: int, n: int, rng: np.random.Generator) -> StepRecord:
+    terms = [rng.normal(size=(m, n)) for _ in range(3)]
+    costs = CostTerms(*terms, terms[0] + terms[1] + terms[2])
+    headings = rng.uniform(-np.pi, np.pi, m)
+    arrived = rng.random(m) < 0.5
+    return StepRecord(7, rng.normal(size=(m, 2)) * 10, headings, arrived, costs)
+
+
+def test_poses_decode_to_the_positions_and_headings():
+    rng = np.random.default_rng(1)
+    step = step_record(5, 72, rng)
+    message = PosesInFrame.FromString(pose_bytes(Timestamp(seconds=3, nanos=4), step))
+    assert message.frame_id == "world"
+    assert (message.timestamp.seconds, message.timestamp.nanos) == (3, 4)
+    assert len(message.poses) == 5
+    for pose, (x, y), heading in zip(message.poses, step.positions, step.headings, strict=True):
+        assert (pose.position.x, pose.position.y, pose.position.z) == (x, y, 0.0)
+        q = pose.orientation
+        assert (q.x, q.y) == (0.0, 0.0)
+        assert np.isclose(2 * np.arctan2(q.z, q.w), heading)
+
+
+def test_poses_equal_the_library_encoding_after_parsing():
+    rng = np.random.default_rng(2)
+    step = step_record(3, 8, rng)
+    ours = PosesInFrame.FromString(pose_bytes(Timestamp(seconds=1), step))
+    theirs = PosesInFrame(timestamp=Timestamp(seconds=1), frame_id="world")
+    for (x, y), h in zip(step.positions, step.headings, strict=True):
+        pose = theirs.poses.add()
+        pose.position.x, pose.position.y = x, y
+        pose.orientation.z, pose.orientation.w = np.sin(h / 2), np.cos(h / 2)
+    assert ours == theirs
+
+
+def test_cost_vectors_decode_to_float32_terms():
+    rng = np.random.default_rng(3)
+    for n in (3, 31, 32, 72, 400):  # packed lengths around the one/two-byte varint boundary
+        step = step_record(4, n, rng)
+        message = CostVectors.FromString(cost_bytes(Timestamp(seconds=9), step))
+        assert message.step == 7
+        assert len(message.vehicles) == 4
+        for i, vehicle in enumerate(message.vehicles):
+            c = step.costs
+            for name in ("goal", "obstacle", "neighbour", "composite"):
+                expected = getattr(c, name)[i].astype(np.float32)
+                assert np.array_equal(np.array(getattr(vehicle, name), np.float32), expected)
+            assert vehicle.chosen == c.chosen[i]
+            assert vehicle.arrived == step.arrived[i]
