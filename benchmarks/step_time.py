@@ -2,10 +2,10 @@
 
     python benchmarks/step_time.py [--sizes 4 100 1000 10000] [--steps 20]
 
-For each troop size m (swarm scenario, N = 72 directions, 8 obstacles, neighbours on) it times
-whole steps (planner + motion + perturbation + safe distance) and, beside it, the best time of
-`np.exp(x, out=buf)` over m*N*8 float64 values into a preallocated buffer: the floor any
-implementation of eq. (12) on the contour must pay. The ratio says how close the step comes.
+For each troop size m (swarm scenario, N = 72 directions, 8 obstacles, neighbours on) it takes
+the median time of whole steps (planner + motion + perturbation + safe distance) and, beside it,
+the best time of `np.exp(x, out=buf)` over m*N*8 float64 values into a preallocated buffer: the
+floor any implementation of eq. (12) on the contour must pay. The ratio says how close it comes.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ N_OBSTACLES = 8
 
 
 def step_ms(m: int, steps: int) -> float:
-    """Mean ms per step over `steps` steps after one warm-up step."""
+    """Median ms per step over `steps` steps after one warm-up step."""
     config = ScenarioConfig(name="bench", layout=LayoutConfig(n_vehicles=m, n_groups=min(4, m)))
     config.obstacles.count = N_OBSTACLES
     scenario = build_scenario(config, seed=0)
@@ -41,7 +41,7 @@ def step_ms(m: int, steps: int) -> float:
         )
         state = mark_arrivals(advance(state, costs.chosen, scenario, planner, rng), scenario, k + 1)
         times.append(time.perf_counter() - started)
-    return 1e3 * float(np.mean(times[1:]))
+    return 1e3 * float(np.median(times[1:]))
 
 
 def bare_exp_ms(m: int, repeats: int = 7) -> float:

@@ -58,10 +58,11 @@ def goal_cost(
 
     ||p + r u - g||^2 = ||p - g||^2 + r^2 + 2 r (p - g).u
     """
-    d = 2.0 * radius * (positions - targets)
-    squared = np.multiply(d[:, 0:1], directions[:, 0])
-    squared += d[:, 1:2] * directions[:, 1]
-    squared += (np.einsum("ij,ij->i", d, d) / (2.0 * radius) ** 2 + radius**2)[:, None]
+    d = positions - targets
+    affine = np.empty((len(d), 3))  # squared = [2r dx, 2r dy, |d|^2 + r^2] @ [u_x; u_y; 1]
+    affine[:, 0:2] = 2.0 * radius * d
+    affine[:, 2] = np.einsum("ij,ij->i", d, d) + radius**2
+    squared = affine @ np.vstack([directions.T, np.ones(len(directions))])
     np.maximum(squared, 0.0, out=squared)
     return squared if kind is GoalCost.squared else np.sqrt(squared, out=squared)
 
@@ -154,19 +155,19 @@ def contour_costs(
     """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
     directions = unit_vectors(contour_angles(planner.n_directions))
     r = planner.contour_radius
-    goal = planner.w_goal * goal_cost(positions, directions, r, targets, planner.goal_cost)
-    obstacle = planner.w_obstacle * obstacle_cost(
+    goal = goal_cost(positions, directions, r, targets, planner.goal_cost)
+    goal *= planner.w_goal  # w2
+    obstacle = obstacle_cost(
         positions, directions, r, obstacles, planner.obstacle_combine, planner.obstacle_cutoff
     )
+    obstacle *= planner.w_obstacle  # w1
     if planner.w_neighbour == 0.0:
         neighbour = np.zeros_like(goal)
     else:
-        neighbour = planner.w_neighbour * neighbour_cost(
-            positions,
-            predicted,
-            directions,
-            planner.contour_radius,
-            planner.neighbour_width,
-            planner.neighbour_cutoff,
+        neighbour = neighbour_cost(
+            positions, predicted, directions, r, planner.neighbour_width, planner.neighbour_cutoff
         )
-    return CostTerms(goal, obstacle, neighbour, goal + obstacle + neighbour)
+        neighbour *= planner.w_neighbour
+    composite = goal + obstacle
+    composite += neighbour
+    return CostTerms(goal, obstacle, neighbour, composite)

@@ -40,7 +40,7 @@ class Obstacles:
 
 
 EXPONENT_FLOOR = -700.0  # exp(-700) ~ 1e-304: keeps exp out of float64's slow underflow path
-BLOCK_VALUES = 1 << 16  # (rows x N) values per block: 512 KiB, so a block's passes stay in cache
+BLOCK_VALUES = 1 << 17  # (rows x N) values per block (1 MiB of float64): it stays in L2
 
 
 def peaks_on_contour(
@@ -75,7 +75,8 @@ def peaks_on_contour(
     floor = bool(np.any(affine[:, 2] - np.hypot(affine[:, 0], affine[:, 1]) < EXPONENT_FLOOR))
     basis = np.vstack([directions.T, np.ones(len(directions))]).astype(dtype)
     affine = affine.astype(dtype)
-    rows, starts = np.unique(owner, return_index=True)
+    starts = np.flatnonzero(np.diff(owner, prepend=-1))  # first peak of each owner
+    rows = owner[starts]
     block = max(1, BLOCK_VALUES // len(directions))
     bounds = np.append(starts, len(owner))  # block edges: the first group start at or after each
     cuts = np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
