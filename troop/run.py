@@ -25,9 +25,6 @@ import importlib.util
 import json
 import logging
 import os
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -39,8 +36,9 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from troop.config import Config
 from troop.errors import UserError
+from troop.record.guard import HeldInterrupts
 from troop.record.mcap_log import McapRecorder
-from troop.recorder import Recorder, Recorders, RunOutcome, StepRecord
+from troop.recorder import Recorders
 from troop.scenario import build_scenario
 from troop.seeding import stream
 from troop.simulation import RunSummary, simulate
@@ -100,41 +98,6 @@ def check_known_keys(node: Any, key: str = "") -> None:
     elif isinstance(node, ListConfig):
         for i, item in enumerate(node):
             check_known_keys(item, f"{key}[{i}]")
-
-
-@contextmanager
-def interrupts_held() -> Iterator[None]:
-    """Hold Ctrl-C until the block ends, then deliver it as usual: a write is never cut in half.
-
-    mcap's Writer is not safe against a KeyboardInterrupt inside add_message: a chunk being
-    finished is lost while the file's statistics still count its messages.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield  # signal handlers belong to the main thread
-        return
-    pending: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
-        if pending:
-            signal.raise_signal(signal.SIGINT)
-
-
-class HeldInterrupts:
-    """Feeds `recorder` with Ctrl-C held during each call (see `interrupts_held`)."""
-
-    def __init__(self, recorder: Recorder) -> None:
-        self.recorder = recorder
-
-    def record(self, step: StepRecord) -> None:
-        with interrupts_held():
-            self.recorder.record(step)
-
-    def close(self, outcome: RunOutcome) -> None:
-        with interrupts_held():
-            self.recorder.close(outcome)
 
 
 def run(cfg: DictConfig, out_dir: Path) -> RunSummary:
