@@ -3,12 +3,10 @@ defaults:
   - troop_schema
   - planner: paper
   - scenario: two_groups
+  - record: default
   - _self_
 
 seed: 0  # one seed drives every random stream (obstacles, speeds, perturbation, layout)
-
-record:
-  mcap: true  # write run.mcap in the run folder
 
 hydra:
   run:

@@ -849,3 +849,43 @@ def test_installed_troop_is_the_installed_package(installed: Installed) -> None:
     assert files["troop"] is not None, f"troop is a namespace package over {files['path']}"
     assert Path(files["troop"]).resolve().is_relative_to(installed.site.resolve())
     assert [Path(p).resolve() for p in files["path"]] == [(installed.site / "troop").resolve()]
+
+
+# --- whose cost vectors are recorded -----------------------------------------------------------
+
+
+def test_listed_vehicles_have_their_cost_vectors_logged(tmp_path: Path) -> None:
+    result = troop(
+        tmp_path,
+        "scenario=swarm",
+        "scenario.layout.n_vehicles=30",
+        "scenario.max_steps=4",
+        "record.rrd=false",
+        "record.costs.vehicles=listed",
+        "record.costs.listed=[29,2,11]",
+    )
+    assert_ok(result)
+    log = read_log(tmp_path / "run" / "run.mcap")
+    assert log.metadata["troop.world"]["cost_vehicles"] == [2, 11, 29]
+    assert len(log.costs) == 4
+    for message in log.costs:
+        assert [v.vehicle for v in message.decoded.vehicles] == [2, 11, 29]
+    assert all(len(message.decoded.poses) == 30 for message in log.poses)
+
+
+def test_default_selection_keeps_large_troops_small(tmp_path: Path) -> None:
+    result = troop(
+        tmp_path, "scenario=swarm", "scenario.layout.n_vehicles=20", "scenario.max_steps=2"
+    )
+    assert_ok(result)
+    log = read_log(tmp_path / "run" / "run.mcap")
+    assert log.metadata["troop.world"]["cost_vehicles"] == list(range(8))
+    assert [v.vehicle for v in log.costs[0].decoded.vehicles] == list(range(8))
+
+
+def test_a_listed_vehicle_that_does_not_exist_is_refused(tmp_path: Path) -> None:
+    result = troop(tmp_path, "record.costs.vehicles=listed", "record.costs.listed=[1,4]")
+    assert result.returncode == 2
+    assert "record.costs.listed[1]: expected a vehicle index below 4, got 4" in result.stderr
+    assert "Traceback" not in output(result)
+    assert not (tmp_path / "run" / "run.mcap").exists()

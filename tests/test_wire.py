@@ -57,13 +57,24 @@ def test_cost_vectors_decode_to_float32_terms():
     rng = np.random.default_rng(3)
     for n in (3, 31, 32, 72, 400):  # packed lengths around the one/two-byte varint boundary
         step = step_record(4, n, rng)
-        message = CostVectors.FromString(cost_bytes(Timestamp(seconds=9), step))
+        message = CostVectors.FromString(cost_bytes(Timestamp(seconds=9), step, np.arange(4)))
         assert message.step == 7
         assert len(message.vehicles) == 4
         for i, vehicle in enumerate(message.vehicles):
+            assert vehicle.vehicle == i
             c = step.costs
             for name in ("goal", "obstacle", "neighbour", "composite"):
                 expected = getattr(c, name)[i].astype(np.float32)
                 assert np.array_equal(np.array(getattr(vehicle, name), np.float32), expected)
             assert vehicle.chosen == c.chosen[i]
             assert vehicle.arrived == step.arrived[i]
+
+
+def test_cost_vectors_of_selected_vehicles_carry_their_index():
+    step = step_record(6, 16, np.random.default_rng(4))
+    message = CostVectors.FromString(cost_bytes(Timestamp(), step, np.array([1, 4])))
+    assert [v.vehicle for v in message.vehicles] == [1, 4]
+    for vehicle in message.vehicles:
+        expected = step.costs.composite[vehicle.vehicle].astype(np.float32)
+        assert np.array_equal(np.array(vehicle.composite, np.float32), expected)
+        assert vehicle.chosen == step.costs.chosen[vehicle.vehicle]

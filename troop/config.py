@@ -108,9 +108,36 @@ class ScenarioConfig:
     obstacles: ObstaclesConfig = field(default_factory=ObstaclesConfig)
 
 
+class CostSelection(Enum):
+    all = "all"  # every vehicle's cost vectors
+    first = "first"  # vehicles 0..first-1
+    listed = "listed"  # the vehicles in `listed`
+
+
+class Viewer(Enum):
+    none = "none"  # no live viewer
+    spawn = "spawn"  # start a Rerun viewer and stream to it
+    connect = "connect"  # stream to a viewer already running at `viewer_url`
+
+
+@dataclass
+class CostsConfig:
+    """Whose cost vectors the recordings hold (poses are always recorded for every vehicle)."""
+
+    vehicles: CostSelection = CostSelection.first
+    first: int = 8
+    listed: list[int] = field(default_factory=list)
+
+
 @dataclass
 class RecordConfig:
-    mcap: bool = True  # write run.mcap
+    mcap: bool = True  # write run.mcap (the source of truth for the pipelines)
+    rrd: bool = True  # write run.rrd (the Rerun recording)
+    costs: CostsConfig = field(default_factory=CostsConfig)
+    map_cells: int = 200  # the obstacle map is sampled on map_cells x map_cells points
+    block_steps: int = 50  # the Rerun recording is sent in columns of this many steps
+    viewer: Viewer = Viewer.none  # also stream the Rerun recording to a live viewer
+    viewer_url: str = "rerun+http://127.0.0.1:9876/proxy"  # for viewer=connect
 
 
 @dataclass

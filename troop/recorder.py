@@ -7,7 +7,17 @@ from typing import Protocol
 
 import numpy as np
 
+from troop.config import CostsConfig, CostSelection
 from troop.planner import CostTerms
+
+
+def cost_vehicles(selection: CostsConfig, n_vehicles: int) -> np.ndarray:
+    """Indices of the vehicles whose cost vectors are recorded, ascending."""
+    if selection.vehicles is CostSelection.all:
+        return np.arange(n_vehicles)
+    if selection.vehicles is CostSelection.first:
+        return np.arange(min(selection.first, n_vehicles))
+    return np.unique(np.asarray(selection.listed, dtype=np.intp))
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ if __name__ == "__main__":  # the CLI only: importing troop.run leaves Ctrl-C al
     signal.signal(signal.SIGINT, interrupted_while_starting)
 
 import dataclasses
+import hashlib
 import importlib.util
 import json
 import logging
@@ -34,19 +35,19 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from troop.config import Config
+from troop.config import Config, Viewer
 from troop.errors import UserError
 from troop.record.guard import HeldInterrupts
 from troop.record.mcap_log import McapRecorder
-from troop.recorder import Recorders
+from troop.recorder import Recorder, Recorders, cost_vehicles
 from troop.scenario import build_scenario
 from troop.seeding import stream
-from troop.simulation import RunSummary, simulate
-from troop.validate import validate
+from troop.simulation import RunSummary, Scenario, simulate
+from troop.validate import check_vehicle_indices, validate
 
 log = logging.getLogger("troop")
 ConfigStore.instance().store(name="troop_schema", node=Config)
-RUN_FILES = ("run.mcap",)
+RUN_FILES = ("run.mcap", "run.rrd")
 
 
 def config_path() -> str:
@@ -108,17 +109,41 @@ def run(cfg: DictConfig, out_dir: Path) -> RunSummary:
     scenario = build_scenario(config.scenario, config.seed)
     resolved = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
     out_dir.mkdir(parents=True, exist_ok=True)
-    recorders = []
-    if config.record.mcap:
-        path = out_dir / "run.mcap"
-        if path.exists():
-            raise UserError(f"{path} exists already; a run folder is never overwritten")
-        recorders.append(McapRecorder(path, scenario, resolved))
-    recorder = HeldInterrupts(Recorders(recorders))
+    recorder = HeldInterrupts(Recorders(open_recorders(config, scenario, resolved, out_dir)))
     summary = simulate(scenario, config.planner, stream(config.seed, "perturbation"), recorder)
     write_timing(out_dir / "timing.json", summary)
     log.info(describe(summary))
     return summary
+
+
+def open_recorders(
+    config: Config, scenario: Scenario, resolved: dict[str, Any], out_dir: Path
+) -> list[Recorder]:
+    """The recorders `record` asks for; an existing output file is never overwritten."""
+    record = config.record
+    check_vehicle_indices(record.costs.listed, scenario.n_vehicles)
+    vehicles = cost_vehicles(record.costs, scenario.n_vehicles)
+    wanted = {"run.mcap": record.mcap, "run.rrd": record.rrd}
+    for name in (name for name, on in wanted.items() if on):
+        if (out_dir / name).exists():
+            raise UserError(f"{out_dir / name} exists already; a run folder is never overwritten")
+    recorders: list[Recorder] = []
+    if record.mcap:
+        mcap = McapRecorder(out_dir / "run.mcap", scenario, resolved, vehicles, record.map_cells)
+        recorders.append(mcap)
+    if record.rrd or record.viewer is not Viewer.none:
+        from troop.record.rerun_log import RerunRecorder  # rerun is imported only when used
+
+        path = out_dir / "run.rrd" if record.rrd else None
+        rid = recording_id(scenario.name, config.seed, resolved)
+        recorders.append(RerunRecorder(scenario, config.planner, record, vehicles, rid, path))
+    return recorders
+
+
+def recording_id(scenario: str, seed: int, resolved: dict[str, Any]) -> str:
+    """Names a run in the viewer: the same config and seed replace, other configs stay apart."""
+    text = json.dumps({k: v for k, v in resolved.items() if k != "record"}, sort_keys=True)
+    return f"{scenario}-seed{seed}-{hashlib.sha256(text.encode()).hexdigest()[:8]}"
 
 
 def write_timing(path: Path, summary: RunSummary) -> None:

@@ -5,7 +5,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from troop.config import BoxConfig, Config, ObstaclesConfig, PlannerConfig, ScenarioConfig
+from troop.config import (
+    BoxConfig,
+    Config,
+    ObstaclesConfig,
+    PlannerConfig,
+    RecordConfig,
+    ScenarioConfig,
+)
 from troop.errors import ConfigError
 
 
@@ -14,6 +21,24 @@ def validate(config: Config) -> None:
     at_least(config.seed, 0, "seed")
     check_planner(config.planner)
     check_scenario(config.scenario)
+    check_record(config.record)
+
+
+def check_record(record: RecordConfig) -> None:
+    at_least(record.costs.first, 0, "record.costs.first")
+    for i, vehicle in enumerate(record.costs.listed):
+        at_least(vehicle, 0, f"record.costs.listed[{i}]")
+    at_least(record.map_cells, 2, "record.map_cells")
+    at_least(record.block_steps, 1, "record.block_steps")
+
+
+def check_vehicle_indices(listed: Sequence[int], n_vehicles: int) -> None:
+    """Listed cost vehicles must exist (known only once the scenario is built)."""
+    for i, vehicle in enumerate(listed):
+        if vehicle >= n_vehicles:
+            raise ConfigError(
+                f"record.costs.listed[{i}]", f"a vehicle index below {n_vehicles}", vehicle
+            )
 
 
 def at_least(value: float, low: float, key: str) -> None:

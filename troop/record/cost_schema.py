@@ -25,6 +25,7 @@ def _file_descriptor() -> descriptor_pb2.FileDescriptorProto:
         vehicle.field.add(name=name, number=number, type=_F.TYPE_FLOAT, label=_F.LABEL_REPEATED)
     vehicle.field.add(name="chosen", number=5, type=_F.TYPE_FIXED32, label=_F.LABEL_OPTIONAL)
     vehicle.field.add(name="arrived", number=6, type=_F.TYPE_BOOL, label=_F.LABEL_OPTIONAL)
+    vehicle.field.add(name="vehicle", number=7, type=_F.TYPE_FIXED32, label=_F.LABEL_OPTIONAL)
     costs = proto.message_type.add(name="CostVectors")
     costs.field.add(
         name="timestamp",

@@ -85,9 +85,15 @@ class McapRecorder:
     """Streams a run into `path` (which must not exist yet); `close` finishes the file."""
 
     def __init__(
-        self, path: Path, scenario: Scenario, config: dict[str, Any], map_cells: int = 200
+        self,
+        path: Path,
+        scenario: Scenario,
+        config: dict[str, Any],
+        cost_vehicles: np.ndarray,
+        map_cells: int,
     ) -> None:
         self.scenario = scenario
+        self.cost_vehicles = cost_vehicles
         self.file = open(path, "xb")  # noqa: SIM115 (closed in close())
         self.writer = Writer(
             self.file,
@@ -102,7 +108,9 @@ class McapRecorder:
             for topic, message in TOPICS.items()
         }
         self.sequence = dict.fromkeys(TOPICS, 0)
-        self.writer.add_metadata("troop.world", world_metadata(scenario, config["planner"]))
+        world = world_metadata(scenario, config["planner"])
+        world["cost_vehicles"] = json.dumps(cost_vehicles.tolist())
+        self.writer.add_metadata("troop.world", world)
         self.writer.add_metadata("troop.config", {k: json.dumps(v) for k, v in config.items()})
         self.write_world(map_cells, config["planner"]["obstacle_combine"])
 
@@ -182,7 +190,7 @@ class McapRecorder:
         k = step.step
         self.write("/vehicles/poses", k, pose_bytes(self.stamp(k), step))
         if step.costs is not None:
-            self.write("/vehicles/costs", k, cost_bytes(self.stamp(k), step))
+            self.write("/vehicles/costs", k, cost_bytes(self.stamp(k), step, self.cost_vehicles))
 
     def close(self, outcome: RunOutcome) -> None:
         status = {
@@ -227,21 +235,18 @@ def pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
     return PosesInFrame(timestamp=stamp, frame_id=FRAME).SerializeToString() + poses.tobytes()
 
 
-def cost_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
-    """troop.CostVectors of step k, the vehicles' entries encoded as one block."""
+def cost_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> bytes:
+    """troop.CostVectors of step k for `vehicles` (indices), their entries encoded as one block."""
     c = step.costs
-    vehicles = wire.submessages(
-        3,
-        np.hstack(
-            [
-                wire.packed_floats(1, c.goal),
-                wire.packed_floats(2, c.obstacle),
-                wire.packed_floats(3, c.neighbour),
-                wire.packed_floats(4, c.composite),
-                wire.fixed32s(5, c.chosen),
-                wire.bools(6, step.arrived),
-            ]
-        ),
-    )
+    columns = [
+        wire.packed_floats(1, c.goal[vehicles]),
+        wire.packed_floats(2, c.obstacle[vehicles]),
+        wire.packed_floats(3, c.neighbour[vehicles]),
+        wire.packed_floats(4, c.composite[vehicles]),
+        wire.fixed32s(5, c.chosen[vehicles]),
+        wire.bools(6, step.arrived[vehicles]),
+        wire.fixed32s(7, vehicles),
+    ]
+    entries = wire.submessages(3, np.hstack(columns))
     header = CostVectors(timestamp=stamp, step=step.step).SerializeToString()
-    return header + vehicles.tobytes()
+    return header + entries.tobytes()

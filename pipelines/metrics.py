@@ -1,0 +1,208 @@
+"""Metrics of one run, from its log: `metrics.json` (run level) and `vehicles.parquet`/`.csv`.
+
+    python -m pipelines.metrics RUN_FOLDER_OR_MCAP [...]
+
+Definitions (README, "Metrics"): a vehicle arrives at the first pose within the goal tolerance;
+its path length is the sum of its step lengths, and its path ratio (arrived vehicles only) that
+over the straight line from start to goal; separations are to the nearest other vehicle at
+each pose; clearances are distances to obstacle centres in units of their widths; a vehicle is
+stuck when it has not arrived and got less than `stuck_progress` closer to its goal over the last
+`stuck_window` steps (the potential field's local minimum).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from pipelines.read import LogError, RunLog, read_run
+
+STUCK_WINDOW = 100  # steps
+STUCK_PROGRESS = 1.0  # distance units
+
+
+@dataclass(frozen=True)
+class StuckRule:
+    window: int = STUCK_WINDOW
+    progress: float = STUCK_PROGRESS
+
+
+def arrival_steps(distance: np.ndarray, tolerance: float | None) -> np.ndarray:
+    """(K+1, m) distances to the goal -> (m,) first pose within tolerance, -1 if none."""
+    if tolerance is None:
+        return np.full(distance.shape[1], -1)
+    near = distance <= tolerance
+    return np.where(near.any(axis=0), near.argmax(axis=0), -1)
+
+
+def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
+    """(K+1, m, 2) -> (K+1, m) distance to the nearest other vehicle (inf for a lone one)."""
+    if positions.shape[1] < 2:
+        return np.full(positions.shape[:2], np.inf)
+    return np.stack([cKDTree(p).query(p, k=2)[0][:, 1] for p in positions])
+
+
+def clearance(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """(K+1, m, 2) -> (K+1, m) distance to the nearest obstacle centre, in its widths v_i."""
+    if len(centres) == 0:
+        return np.full(positions.shape[:2], np.inf)
+    gap = positions[:, :, None, :] - centres[None, None, :, :]
+    return (np.linalg.norm(gap, axis=-1) / widths).min(axis=-1)
+
+
+def heading_change(headings: np.ndarray, moving_steps: np.ndarray) -> np.ndarray:
+    """(K+1, m) headings -> (m,) mean |change| per step over each vehicle's moving steps."""
+    turn = np.abs(np.angle(np.exp(1j * np.diff(headings, axis=0))))  # wrapped to [0, pi]
+    counted = np.arange(len(turn))[:, None] < moving_steps[None, :]
+    with np.errstate(invalid="ignore"):
+        return np.where(counted, turn, 0.0).sum(axis=0) / moving_steps
+
+
+def stuck(distance: np.ndarray, arrived: np.ndarray, rule: StuckRule) -> np.ndarray:
+    """(K+1, m) distances -> (m,) not arrived and < rule.progress closer over the last window.
+
+    A run shorter than the window says nothing: no vehicle is stuck in it.
+    """
+    if len(distance) - 1 < rule.window:
+        return np.zeros(distance.shape[1], dtype=bool)
+    progress = distance[-1 - rule.window] - distance[-1]
+    return ~arrived & (progress < rule.progress)
+
+
+def vehicle_table(log: RunLog, rule: StuckRule) -> pd.DataFrame:
+    """One row per vehicle with every per-vehicle metric."""
+    p, w = log.positions, log.world
+    distance = np.linalg.norm(p - log.targets[None], axis=-1)
+    arrival = arrival_steps(distance, w["goal_tolerance"])
+    arrived = arrival >= 0
+    moving = np.where(arrived, arrival, log.steps)
+    path = np.linalg.norm(np.diff(p, axis=0), axis=-1).sum(axis=0)
+    straight = distance[0]
+    nearest = nearest_neighbour(p)
+    clear = clearance(
+        p, log.world_array("obstacle_centres").reshape(-1, 2), log.world_array("obstacle_widths")
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(arrived & (straight > 0), path / straight, np.nan)
+    return pd.DataFrame(
+        {
+            "vehicle": np.arange(log.n_vehicles),
+            "group": w["vehicle_group"],
+            "goal": w["vehicle_goal"],
+            "arrived": arrived,
+            "steps_to_arrive": np.where(arrived, arrival, np.nan),
+            "path_length": path,
+            "straight_line": straight,
+            "path_ratio": ratio,
+            "final_distance": distance[-1],
+            "min_separation": finite_or_nan(nearest.min(axis=0)),
+            "steps_below_safe": (nearest < w["safe_distance"]).sum(axis=0),
+            "contacts": (nearest < 2 * w["vehicle_radius"]).sum(axis=0),
+            "min_clearance": finite_or_nan(clear.min(axis=0)),
+            "steps_in_core": (clear < w["core_radius"]).sum(axis=0),
+            "mean_heading_change": heading_change(log.headings, moving),
+            "stuck": stuck(distance, arrived, rule),
+        }
+    )
+
+
+def finite_or_nan(values: np.ndarray) -> np.ndarray:
+    return np.where(np.isfinite(values), values, np.nan)
+
+
+def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[str, Any]:
+    """Run-level metrics: the run's identity, outcome and the per-vehicle columns summarised."""
+    config = log.config
+    scenario = config.get("scenario", {})
+    timing = log.timing or {}
+    arrivals = vehicles["steps_to_arrive"]
+    return {
+        "run": str(log.path.parent),
+        "scenario": scenario.get("name"),
+        "seed": config.get("seed"),
+        "status": log.status,
+        "reason": log.reason,
+        "steps": log.steps,
+        "n_vehicles": log.n_vehicles,
+        "arrived": int(vehicles["arrived"].sum()),
+        "all_arrived": bool(vehicles["arrived"].all()),
+        "success": bool(
+            vehicles["arrived"].all()
+            and vehicles["contacts"].sum() == 0
+            and vehicles["steps_in_core"].sum() == 0
+        ),
+        "makespan": none_if_nan(arrivals.max()) if vehicles["arrived"].all() else None,
+        "mean_steps_to_arrive": none_if_nan(arrivals.mean()),
+        "mean_path_ratio": none_if_nan(vehicles["path_ratio"].mean()),
+        "min_separation": none_if_nan(vehicles["min_separation"].min()),
+        "steps_below_safe": int(vehicles["steps_below_safe"].sum()),
+        "contacts": int(vehicles["contacts"].sum()),
+        "min_clearance": none_if_nan(vehicles["min_clearance"].min()),
+        "steps_in_core": int(vehicles["steps_in_core"].sum()),
+        "mean_heading_change": none_if_nan(vehicles["mean_heading_change"].mean()),
+        "stuck": int(vehicles["stuck"].sum()),
+        "stuck_window": rule.window,
+        "stuck_progress": rule.progress,
+        "planner_ms_per_step": timing.get("planner_ms_per_step"),
+    }
+
+
+def none_if_nan(value: float) -> float | None:
+    return None if value is None or not np.isfinite(value) else float(value)
+
+
+def metrics(path: str | Path, rule: StuckRule = StuckRule()) -> dict[str, Any]:
+    """Compute and write the metrics of the run at `path` (run folder or run.mcap)."""
+    log = read_run(path)
+    vehicles = vehicle_table(log, rule)
+    summary = run_metrics(log, vehicles, rule)
+    folder = log.path.parent
+    write_atomically(folder / "vehicles.parquet", lambda p: vehicles.to_parquet(p, index=False))
+    write_atomically(folder / "vehicles.csv", lambda p: vehicles.to_csv(p, index=False))
+    write_atomically(folder / "metrics.json", lambda p: p.write_text(json.dumps(summary, indent=2)))
+    return summary
+
+
+def write_atomically(path: Path, write: Any) -> None:
+    """Write through a temporary file, so a reader never sees half a table."""
+    partial = path.with_name(path.name + ".part")
+    write(partial)
+    os.replace(partial, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m pipelines.metrics",
+        description="Write metrics.json and vehicles.parquet/.csv next to each run's log.",
+    )
+    parser.add_argument("paths", nargs="+", type=Path, help="run folders or run.mcap files")
+    parser.add_argument("--stuck-window", type=int, default=STUCK_WINDOW, help="steps")
+    parser.add_argument("--stuck-progress", type=float, default=STUCK_PROGRESS, help="distance")
+    args = parser.parse_args(argv)
+    rule = StuckRule(args.stuck_window, args.stuck_progress)
+    failed = 0
+    for path in args.paths:
+        try:
+            summary = metrics(path, rule)
+        except LogError as error:
+            print(f"pipelines.metrics: error: {error}", file=sys.stderr)
+            failed += 1
+            continue
+        print(
+            f"{summary['run']}: {summary['status']}, {summary['arrived']} of "
+            f"{summary['n_vehicles']} arrived, success={summary['success']}"
+        )
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

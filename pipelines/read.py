@@ -1,0 +1,214 @@
+"""Read a run's log (`run.mcap`) into numpy arrays: the one place pipelines decode MCAP.
+
+Messages are decoded with the schemas stored in the file itself, so this module needs neither the
+simulator nor its message classes. A missing, truncated or foreign file raises `LogError` with a
+message naming the file; an incomplete run (stopped by an error or Ctrl-C) reads fine and says so
+in `RunLog.complete`.
+
+    python -m pipelines.read RUN.mcap   # prints a short description of the log
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import struct
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+POSES, COSTS, MAP = "/vehicles/poses", "/vehicles/costs", "/world/obstacle_map"
+TERMS = ("goal", "obstacle", "neighbour", "composite")
+MAGIC = b"\x89MCAP0\r\n"
+
+
+class LogError(Exception):
+    """A log that cannot be read: missing, truncated, corrupt or not a troop run."""
+
+
+@dataclass(frozen=True)
+class RunLog:
+    path: Path
+    status: str  # "complete" or "incomplete"
+    reason: str  # "all arrived", "max_steps", or what stopped the run
+    world: dict[str, Any]  # troop.world metadata, decoded
+    config: dict[str, Any]  # troop.config metadata, decoded
+    positions: np.ndarray  # (K+1, m, 2) poses k = 0..K
+    headings: np.ndarray  # (K+1, m)
+    cost_vehicles: np.ndarray  # (c,) the vehicles whose cost vectors are logged
+    costs: dict[str, np.ndarray]  # goal/obstacle/neighbour/composite: (K, c, N) float32
+    chosen: np.ndarray  # (K, c) chosen direction index
+    obstacle_map: np.ndarray  # (rows, cols) M_p, row 0 at the lowest y
+    timing: dict[str, Any] | None  # timing.json beside the log, if there is one
+
+    @property
+    def complete(self) -> bool:
+        return self.status == "complete"
+
+    @property
+    def steps(self) -> int:
+        """K, the number of steps taken."""
+        return len(self.positions) - 1
+
+    @property
+    def n_vehicles(self) -> int:
+        return self.positions.shape[1]
+
+    @property
+    def targets(self) -> np.ndarray:
+        """(m, 2) each vehicle's own goal point."""
+        return np.asarray(self.world["vehicle_target"], dtype=float)
+
+    def world_array(self, key: str) -> np.ndarray:
+        return np.asarray(self.world[key], dtype=float)
+
+
+def read_run(path: str | Path) -> RunLog:
+    """Load `path` (a run.mcap, or a run folder holding one). Raises LogError."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "run.mcap"
+    if not path.is_file():
+        raise LogError(f"{path}: no such file")
+    check_ends(path)
+    try:
+        with path.open("rb") as file:
+            return decode(path, file)
+    except McapError as error:
+        raise LogError(f"{path}: not a readable MCAP file ({error})") from error
+    except (ValueError, KeyError, AttributeError, EOFError, struct.error) as error:
+        raise LogError(
+            f"{path}: corrupt, truncated or not a troop run log ({type(error).__name__}: {error})"
+        ) from error
+
+
+def check_ends(path: Path) -> None:
+    """An MCAP file starts and ends with the magic bytes; a cut-off one lacks the end."""
+    with path.open("rb") as file:
+        head = file.read(len(MAGIC))
+        file.seek(max(0, path.stat().st_size - len(MAGIC)))
+        tail = file.read()
+    if head != MAGIC:
+        raise LogError(f"{path}: not an MCAP file")
+    if tail != MAGIC or path.stat().st_size < 2 * len(MAGIC):
+        raise LogError(f"{path}: truncated (no footer): the run was killed or the file was cut")
+
+
+def decode(path: Path, file: Any) -> RunLog:
+    reader = make_reader(file, decoder_factories=[DecoderFactory()])
+    if reader.get_summary() is None:
+        raise LogError(
+            f"{path}: truncated (no summary section): the run was killed or the file was cut"
+        )
+    metadata = {
+        record.name: {key: json.loads(value) for key, value in record.metadata.items()}
+        for record in reader.iter_metadata()
+    }
+    if "troop.world" not in metadata:
+        raise LogError(f"{path}: not a troop run log (no troop.world metadata)")
+    poses, costs, grid = [], [], None
+    for _, channel, _, message in reader.iter_decoded_messages(topics=[POSES, COSTS, MAP]):
+        if channel.topic == POSES:
+            poses.append(message)
+        elif channel.topic == COSTS:
+            costs.append(message)
+        else:
+            grid = message
+    if not poses:
+        raise LogError(f"{path}: not a troop run log (no {POSES} messages)")
+    status = metadata.get("troop.status", {"status": "incomplete", "reason": "no troop.status"})
+    positions, headings = pose_arrays(poses)
+    vehicles, terms, chosen = cost_arrays(costs, metadata["troop.world"])
+    return RunLog(
+        path=path,
+        status=status["status"],
+        reason=status.get("reason", ""),
+        world=metadata["troop.world"],
+        config=metadata.get("troop.config", {}),
+        positions=positions,
+        headings=headings,
+        cost_vehicles=vehicles,
+        costs=terms,
+        chosen=chosen,
+        obstacle_map=grid_array(grid),
+        timing=read_timing(path.parent / "timing.json"),
+    )
+
+
+def pose_arrays(messages: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+    """PosesInFrame messages -> (K+1, m, 2) positions and (K+1, m) headings."""
+    flat = np.array(
+        [
+            (p.position.x, p.position.y, p.orientation.z, p.orientation.w)
+            for message in messages
+            for p in message.poses
+        ]
+    ).reshape(len(messages), -1, 4)
+    return flat[..., :2], 2.0 * np.arctan2(flat[..., 2], flat[..., 3])
+
+
+def cost_arrays(
+    messages: list[Any], world: dict[str, Any]
+) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    """CostVectors messages -> vehicles (c,), terms {name: (K, c, N)} and chosen (K, c)."""
+    n = len(world["contour_angles"])
+    vehicles = np.asarray(world.get("cost_vehicles", []), dtype=np.intp)
+    if messages:
+        vehicles = np.array([v.vehicle for v in messages[0].vehicles], dtype=np.intp)
+    shape = (len(messages), len(vehicles), n)
+    terms = {
+        name: np.array(
+            [getattr(v, name) for message in messages for v in message.vehicles], np.float32
+        ).reshape(shape)
+        for name in TERMS
+    }
+    chosen = np.array(
+        [v.chosen for message in messages for v in message.vehicles], dtype=np.intp
+    ).reshape(shape[:2])
+    return vehicles, terms, chosen
+
+
+def grid_array(grid: Any) -> np.ndarray:
+    """foxglove.Grid of one FLOAT32 field -> (rows, cols)."""
+    if grid is None:
+        return np.zeros((0, 0), dtype=np.float32)
+    values = np.frombuffer(grid.data, dtype="<f4")
+    return values.reshape(-1, grid.column_count)
+
+
+def read_timing(path: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m pipelines.read", description="Describe a run's log (run.mcap)."
+    )
+    parser.add_argument("paths", nargs="+", type=Path, help="run.mcap files or run folders")
+    args = parser.parse_args(argv)
+    failed = 0
+    for path in args.paths:
+        try:
+            log = read_run(path)
+        except LogError as error:
+            print(f"pipelines.read: error: {error}", file=sys.stderr)
+            failed += 1
+            continue
+        print(
+            f"{log.path}: {log.status} ({log.reason}), {log.steps} steps, {log.n_vehicles} "
+            f"vehicles, cost vectors of {len(log.cost_vehicles)}"
+        )
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
