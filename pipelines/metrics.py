@@ -3,11 +3,11 @@
     python -m pipelines.metrics RUN_FOLDER_OR_MCAP [...]
 
 Definitions (README, "Metrics"): a vehicle arrives at the first pose within the goal tolerance;
-its path length is the sum of its step lengths, and its path ratio (arrived vehicles only) that
-over the straight line from start to goal; separations are to the nearest other vehicle at
-each pose; clearances are distances to obstacle centres in units of their widths; a vehicle is
-stuck when it has not arrived and got less than `stuck_progress` closer to its goal over the last
-`stuck_window` steps (the potential field's local minimum).
+its path length is the sum of its step lengths, its path ratio (arrived vehicles only) that over
+the straight line from the start to the edge of the goal's tolerance disc; separations are to the
+nearest other vehicle at each pose; clearances are distances to obstacle centres in units of their
+widths; a vehicle is stuck when it has not arrived and got less than `stuck_progress` closer to
+its goal over the last `stuck_window` steps (the potential field's local minimum).
 """
 
 from __future__ import annotations
@@ -28,6 +28,8 @@ from pipelines.read import LogError, RunLog, read_run
 
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
+VERSION = 1  # bump when a definition changes: aggregate recomputes older metrics.json files
+SLACK = 1e-9  # the safe-distance shift leaves pairs at safe_distance up to rounding
 
 
 @dataclass(frozen=True)
@@ -86,7 +88,7 @@ def vehicle_table(log: RunLog, rule: StuckRule) -> pd.DataFrame:
     arrived = arrival >= 0
     moving = np.where(arrived, arrival, log.steps)
     path = np.linalg.norm(np.diff(p, axis=0), axis=-1).sum(axis=0)
-    straight = distance[0]
+    straight = np.maximum(distance[0] - (w["goal_tolerance"] or 0.0), 0.0)
     nearest = nearest_neighbour(p)
     clear = clearance(
         p, log.world_array("obstacle_centres").reshape(-1, 2), log.world_array("obstacle_widths")
@@ -105,7 +107,7 @@ def vehicle_table(log: RunLog, rule: StuckRule) -> pd.DataFrame:
             "path_ratio": ratio,
             "final_distance": distance[-1],
             "min_separation": finite_or_nan(nearest.min(axis=0)),
-            "steps_below_safe": (nearest < w["safe_distance"]).sum(axis=0),
+            "steps_below_safe": (nearest < w["safe_distance"] - SLACK).sum(axis=0),
             "contacts": (nearest < 2 * w["vehicle_radius"]).sum(axis=0),
             "min_clearance": finite_or_nan(clear.min(axis=0)),
             "steps_in_core": (clear < w["core_radius"]).sum(axis=0),
@@ -126,6 +128,7 @@ def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[st
     timing = log.timing or {}
     arrivals = vehicles["steps_to_arrive"]
     return {
+        "metrics_version": VERSION,
         "run": str(log.path.parent),
         "scenario": scenario.get("name"),
         "seed": config.get("seed"),
@@ -153,6 +156,7 @@ def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[st
         "stuck_window": rule.window,
         "stuck_progress": rule.progress,
         "planner_ms_per_step": timing.get("planner_ms_per_step"),
+        "config": config,
     }
 
 

@@ -1,0 +1,215 @@
+"""Aggregate runs into tables: one row per run, and a summary per setting of the swept parameters.
+
+    python -m pipelines.aggregate SWEEP_FOLDER          # or several run folders, with --out DIR
+
+A run is a folder that holds `run.mcap` or Hydra's `.hydra/`. Its metrics come from its
+`metrics.json` when that is newer than its log, else from the log (and are written beside it).
+The swept parameters are the overrides in `.hydra/overrides.yaml`, their values taken from the
+run's own logged config. Failed, incomplete or corrupt runs stay in `runs.*` with their reason;
+`summary.*` is computed over complete runs, grouped by the swept parameters other than `seed`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+from scipy import stats
+
+from pipelines.metrics import VERSION, metrics, write_atomically
+from pipelines.read import LogError
+
+NUMERIC = (
+    "steps",
+    "arrived",
+    "makespan",
+    "mean_steps_to_arrive",
+    "mean_path_ratio",
+    "min_separation",
+    "steps_below_safe",
+    "contacts",
+    "min_clearance",
+    "steps_in_core",
+    "mean_heading_change",
+    "stuck",
+    "planner_ms_per_step",
+)
+RATES = ("success", "all_arrived")
+
+
+def find_runs(paths: list[Path]) -> list[Path]:
+    """Run folders at or below `paths`, sorted: folders holding run.mcap or .hydra/."""
+    found: set[Path] = set()
+    for path in paths:
+        if not path.exists():
+            raise LogError(f"{path}: no such file or folder")
+        if path.is_file():
+            found.add(path.parent)
+            continue
+        marks = [*path.rglob("run.mcap"), *(p.parent for p in path.rglob(".hydra"))]
+        found.update(m.parent if m.name == "run.mcap" else m for m in marks)
+        if (path / "run.mcap").exists() or (path / ".hydra").is_dir():
+            found.add(path)
+    return sorted(found)
+
+
+def overrides(folder: Path) -> dict[str, Any]:
+    """The job's own overrides (`key=value`), without Hydra's."""
+    try:
+        lines = yaml.safe_load((folder / ".hydra" / "overrides.yaml").read_text()) or []
+    except (OSError, yaml.YAMLError):
+        return {}
+    found = {}
+    for line in lines:
+        key, _, value = str(line).lstrip("+~").partition("=")
+        if not key.startswith("hydra"):
+            found[key] = yaml.safe_load(value) if value else None
+    return found
+
+
+def lookup(config: dict[str, Any], key: str) -> Any:
+    node: Any = config
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
+    """One run's metrics (fresh or recomputed), or its failure; swept values from its config."""
+    row: dict[str, Any] = {"run": str(folder)}
+    try:
+        summary = cached_metrics(folder)
+    except LogError as error:
+        return {**row, **swept, "status": "failed", "reason": str(error)}
+    config = summary.pop("config")
+    logged = {key: lookup(config, key) for key in swept}
+    values = {key: swept[key] if logged[key] is None else logged[key] for key in swept}
+    return {**row, **values, **summary}
+
+
+def cached_metrics(folder: Path) -> dict[str, Any]:
+    """metrics.json when newer than run.mcap, else computed from the log."""
+    log, cached = folder / "run.mcap", folder / "metrics.json"
+    if not log.exists():
+        raise LogError(f"{log}: no such file (the job did not write its log)")
+    if cached.exists() and cached.stat().st_mtime >= log.stat().st_mtime:
+        summary = json.loads(cached.read_text())
+        if summary.get("metrics_version") == VERSION:
+            return summary
+    return metrics(folder)
+
+
+def wilson(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95% Wilson score interval of a binomial rate."""
+    if n == 0:
+        return math.nan, math.nan
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def mean_interval(values: pd.Series) -> tuple[float, float, float, float]:
+    """Mean, standard deviation and the 95% t interval of the finite values."""
+    v = pd.to_numeric(values, errors="coerce").dropna().to_numpy(dtype=float)
+    if len(v) == 0:
+        return (math.nan,) * 4
+    mean = float(v.mean())
+    if len(v) == 1:
+        return mean, math.nan, math.nan, math.nan
+    std = float(v.std(ddof=1))
+    half = float(stats.t.ppf(0.975, len(v) - 1)) * std / math.sqrt(len(v))
+    return mean, std, mean - half, mean + half
+
+
+def summarise(group: pd.DataFrame) -> dict[str, Any]:
+    complete = group[group["status"] == "complete"]
+    row: dict[str, Any] = {
+        "runs": len(group),
+        "complete": len(complete),
+        "incomplete": int((group["status"] == "incomplete").sum()),
+        "failed": int((group["status"] == "failed").sum()),
+    }
+    for name in RATES:
+        hits = int(complete[name].astype(bool).sum()) if name in complete else 0
+        low, high = wilson(hits, len(complete))
+        rate = hits / len(complete) if len(complete) else math.nan
+        row.update({f"{name}_rate": rate, f"{name}_ci_low": low, f"{name}_ci_high": high})
+    for name in NUMERIC:
+        if name in complete:
+            mean, std, low, high = mean_interval(complete[name])
+            row.update(
+                {
+                    f"{name}_mean": mean,
+                    f"{name}_std": std,
+                    f"{name}_ci_low": low,
+                    f"{name}_ci_high": high,
+                }
+            )
+    return row
+
+
+def summary_table(runs: pd.DataFrame, overridden: list[str]) -> pd.DataFrame:
+    """Summaries grouped by the overrides that take more than one value, `seed` aside."""
+    by = [k for k in overridden if k != "seed" and runs[k].astype(str).nunique(dropna=False) > 1]
+    if not by:
+        return pd.DataFrame([summarise(runs)])
+    rows = [
+        {**dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True)), **summarise(g)}
+        for key, g in runs.groupby(by, dropna=False, sort=True)
+    ]
+    return pd.DataFrame(rows)
+
+
+def aggregate(paths: list[Path], out: Path | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Write runs.* and summary.* (parquet and CSV) into `out` (default: the one folder given)."""
+    folders = find_runs(paths)
+    if not folders:
+        raise LogError(f"{', '.join(map(str, paths))}: no run folders (run.mcap or .hydra/)")
+    swept_by_run = {folder: overrides(folder) for folder in folders}
+    keys = sorted({key for values in swept_by_run.values() for key in values})
+    rows = [run_row(f, {k: swept_by_run[f].get(k) for k in keys}) for f in folders]
+    runs = pd.DataFrame(rows)
+    summary = summary_table(runs, keys)
+    out = out or (paths[0] if len(paths) == 1 and paths[0].is_dir() else common_parent(folders))
+    for name, table in (("runs", runs), ("summary", summary)):
+        write_atomically(out / f"{name}.parquet", lambda p, t=table: t.to_parquet(p, index=False))
+        write_atomically(out / f"{name}.csv", lambda p, t=table: t.to_csv(p, index=False))
+    return runs, summary
+
+
+def common_parent(folders: list[Path]) -> Path:
+    return Path(os.path.commonpath([str(f.resolve()) for f in folders]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m pipelines.aggregate",
+        description="One table of runs and a summary by swept parameter (parquet and CSV).",
+    )
+    parser.add_argument("paths", nargs="+", type=Path, help="a sweep folder, or run folders")
+    parser.add_argument("--out", type=Path, default=None, help="where to write the tables")
+    args = parser.parse_args(argv)
+    try:
+        runs, summary = aggregate(args.paths, args.out)
+    except LogError as error:
+        print(f"pipelines.aggregate: error: {error}", file=sys.stderr)
+        return 1
+    bad = runs[runs["status"] != "complete"]
+    print(f"{len(runs)} runs: {len(runs) - len(bad)} complete, {len(summary)} settings")
+    for _, row in bad.iterrows():
+        print(f"  {row['status']}: {row['run']}: {row['reason']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
