@@ -158,6 +158,15 @@ def summarise(group: pd.DataFrame) -> dict[str, Any]:
     return row
 
 
+def whole_numbers(runs: pd.DataFrame, columns: list[str]) -> pd.DataFrame:
+    """Swept columns of whole numbers stay integers (nullable) despite failed runs' gaps."""
+    for column in columns:
+        values = runs[column].dropna()
+        if len(values) and all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+            runs[column] = runs[column].astype("Int64")
+    return runs
+
+
 def summary_table(runs: pd.DataFrame, overridden: list[str]) -> pd.DataFrame:
     """Summaries grouped by the overrides that take more than one value, `seed` aside."""
     by = [k for k in overridden if k != "seed" and runs[k].astype(str).nunique(dropna=False) > 1]
@@ -178,7 +187,7 @@ def aggregate(paths: list[Path], out: Path | None = None) -> tuple[pd.DataFrame,
     swept_by_run = {folder: overrides(folder) for folder in folders}
     keys = sorted({key for values in swept_by_run.values() for key in values})
     rows = [run_row(f, {k: swept_by_run[f].get(k) for k in keys}) for f in folders]
-    runs = pd.DataFrame(rows)
+    runs = whole_numbers(pd.DataFrame(rows), keys)
     summary = summary_table(runs, keys)
     out = out or (paths[0] if len(paths) == 1 and paths[0].is_dir() else common_parent(folders))
     for name, table in (("runs", runs), ("summary", summary)):

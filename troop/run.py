@@ -35,6 +35,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from pipelines.metrics import metrics
 from troop.config import Config, Viewer
 from troop.errors import UserError
 from troop.record.guard import HeldInterrupts
@@ -113,6 +114,9 @@ def run(cfg: DictConfig, out_dir: Path) -> RunSummary:
     summary = simulate(scenario, config.planner, stream(config.seed, "perturbation"), recorder)
     write_timing(out_dir / "timing.json", summary)
     log.info(describe(summary))
+    if config.record.mcap:
+        metrics(out_dir)  # the pipelines' first stage, from the log just written
+        log.info(f"metrics: {out_dir / 'metrics.json'}, {out_dir / 'vehicles.parquet'}")
     return summary
 
 
