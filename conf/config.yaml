@@ -12,12 +12,20 @@ hydra:
   run:
     dir: outputs/runs/${scenario.name}/seed=${seed}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}
+    # named after the sweep's overrides: the same command resumes, another sweep never collides
+    dir: outputs/multirun/${troop.sweep_name:}
+    subdir: ${hydra.job.override_dirname}
   callbacks:
-    refuse_used_run_folder:
-      _target_: troop.run.RefuseUsedRunFolder
+    sweep:
+      _target_: troop.sweep.SweepCallbacks
   job_logging:
     formatters:
       simple:
         format: "%(message)s"
+    loggers:
+      troop.job:  # a sweep job's own lines go to its run.log, not to the terminal
+        handlers: [file]
+        propagate: false
+  hydra_logging:
+    root:
+      level: WARNING  # no per-job "#k : overrides" lines; the sweep prints its progress

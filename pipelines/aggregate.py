@@ -2,7 +2,8 @@
 
     python -m pipelines.aggregate SWEEP_FOLDER          # or several run folders, with --out DIR
 
-A run is a folder that holds `run.mcap` or Hydra's `.hydra/`. Its metrics come from its
+A run is a folder that holds `run.mcap` or Hydra's `.hydra/`; a sweep job that failed holds
+`failed.json` with the error. Its metrics come from its
 `metrics.json` when that is newer than its log, else from the log (and are written beside it).
 The swept parameters are the overrides in `.hydra/overrides.yaml`, their values taken from the
 run's own logged config. Failed, incomplete or corrupt runs stay in `runs.*` with their reason;
@@ -86,6 +87,9 @@ def lookup(config: dict[str, Any], key: str) -> Any:
 def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     """One run's metrics (fresh or recomputed), or its failure; swept values from its config."""
     row: dict[str, Any] = {"run": str(folder)}
+    failure = read_failure(folder)
+    if failure is not None:
+        return {**row, **swept, "status": "failed", "reason": failure}
     try:
         summary = cached_metrics(folder)
     except LogError as error:
@@ -94,6 +98,14 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     logged = {key: lookup(config, key) for key in swept}
     values = {key: swept[key] if logged[key] is None else logged[key] for key in swept}
     return {**row, **values, **summary}
+
+
+def read_failure(folder: Path) -> str | None:
+    """The error troop wrote to failed.json for a sweep job that failed, if any."""
+    try:
+        return str(json.loads((folder / "failed.json").read_text())["error"])
+    except (OSError, ValueError, KeyError):
+        return None
 
 
 def cached_metrics(folder: Path) -> dict[str, Any]:

@@ -26,13 +26,14 @@ import importlib.util
 import json
 import logging
 import os
+import time
 from pathlib import Path
 from typing import Any
 
 import hydra
 from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
-from hydra.experimental.callback import Callback
+from hydra.types import RunMode
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from pipelines.metrics import metrics
@@ -40,13 +41,25 @@ from troop.config import Config, Viewer
 from troop.errors import UserError
 from troop.record.guard import HeldInterrupts
 from troop.record.mcap_log import McapRecorder
+from troop.record.progress import ProgressLine
 from troop.recorder import Recorder, Recorders, cost_vehicles
 from troop.scenario import build_scenario
 from troop.seeding import stream
 from troop.simulation import RunSummary, Scenario, simulate
+from troop.sweep import (
+    DONE,
+    FAILED,
+    clear_outputs,
+    digest,
+    finish_sweep,
+    job_state,
+    progress,
+    write_json,
+)
 from troop.validate import check_vehicle_indices, validate
 
 log = logging.getLogger("troop")
+job_log = logging.getLogger("troop.job")
 ConfigStore.instance().store(name="troop_schema", node=Config)
 RUN_FILES = ("run.mcap", "run.rrd")
 
@@ -56,26 +69,6 @@ def config_path() -> str:
     if importlib.util.find_spec("troop.conf") is not None:
         return "pkg://troop.conf"
     return str(Path(__file__).resolve().parent.parent / "conf")
-
-
-class RefuseUsedRunFolder(Callback):
-    """Stop before Hydra writes anything into a folder that already holds a run."""
-
-    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
-        folder = Path(config.hydra.run.dir)
-        used = [name for name in RUN_FILES if (folder / name).exists()]
-        if used:
-            fail(f"run folder {folder} already holds {used[0]}; choose another hydra.run.dir")
-
-    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        # Hydra writes each job's .hydra/ before the job starts: check the whole sweep first.
-        folder = Path(config.hydra.sweep.dir)
-        used = [path for name in RUN_FILES for path in sorted(folder.rglob(name))]
-        if used:
-            fail(
-                f"sweep folder {folder} already holds {used[0].relative_to(folder)}; "
-                "choose another hydra.sweep.dir"
-            )
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -102,21 +95,36 @@ def check_known_keys(node: Any, key: str = "") -> None:
             check_known_keys(item, f"{key}[{i}]")
 
 
-def run(cfg: DictConfig, out_dir: Path) -> RunSummary:
-    """Run the composed config `cfg` (without Hydra's own section), writing into `out_dir`."""
+def resolved_config(cfg: DictConfig) -> dict[str, Any]:
+    return OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
+
+
+def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunSummary:
+    """Run the composed config `cfg` (without Hydra's own section), writing into `out_dir`.
+
+    `run.json` (the config's digest) is written last: it marks the run folder complete.
+    """
+    started = time.perf_counter()
     check_known_keys(cfg)
     config: Config = OmegaConf.to_object(cfg)
     validate(config)
     scenario = build_scenario(config.scenario, config.seed)
-    resolved = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
+    resolved = resolved_config(cfg)
     out_dir.mkdir(parents=True, exist_ok=True)
-    recorder = HeldInterrupts(Recorders(open_recorders(config, scenario, resolved, out_dir)))
+    recorders = open_recorders(config, scenario, resolved, out_dir)
+    if not quiet and sys.stderr.isatty():
+        recorders.append(ProgressLine(scenario.max_steps))
+    recorder = HeldInterrupts(Recorders(recorders))
     summary = simulate(scenario, config.planner, stream(config.seed, "perturbation"), recorder)
     write_timing(out_dir / "timing.json", summary)
-    log.info(describe(summary))
+    if not quiet:
+        log.info(describe(summary))
     if config.record.mcap:
         metrics(out_dir)  # the pipelines' first stage, from the log just written
-        log.info(f"metrics: {out_dir / 'metrics.json'}, {out_dir / 'vehicles.parquet'}")
+        if not quiet:
+            log.info(f"metrics: {out_dir / 'metrics.json'}, {out_dir / 'vehicles.parquet'}")
+    wall = time.perf_counter() - started
+    write_json(out_dir / DONE, {"config_digest": digest(resolved), "wall_seconds": wall})
     return summary
 
 
@@ -164,6 +172,15 @@ def write_timing(path: Path, summary: RunSummary) -> None:
     os.replace(partial, path)
 
 
+def describe_line(summary: RunSummary) -> str:
+    """The summary in one line, for a sweep's jobs."""
+    arrived = int((summary.arrival_step >= 0).sum())
+    return (
+        f"{arrived}/{len(summary.arrival_step)} arrived in {summary.steps} steps, "
+        f"smallest separation {summary.min_separation:.3f}"
+    )
+
+
 def describe(summary: RunSummary) -> str:
     """A short summary: steps, who arrived when, the smallest separation."""
     arrivals = summary.arrival_step
@@ -187,7 +204,10 @@ def main(cfg: DictConfig) -> None:
         signal.signal(signal.SIGINT, signal.default_int_handler)  # simulate() finishes run.mcap
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
-        run(cfg, out_dir)
+        if HydraConfig.get().mode is RunMode.MULTIRUN:
+            run_job(cfg, out_dir)
+        else:
+            run(cfg, out_dir)
     except UserError as error:
         fail(str(error))
     except KeyboardInterrupt:
@@ -197,5 +217,47 @@ def main(cfg: DictConfig) -> None:
         fail(f"interrupted; {mcap} is finished and marked incomplete", 130)
 
 
+def run_job(cfg: DictConfig, out_dir: Path) -> None:
+    """One job of a sweep: skip it when complete, redo it when not, record a failure and go on.
+
+    A job that raised would stop Hydra from calling on_multirun_end: failures are caught here,
+    written to failed.json and listed by the aggregate stage instead. The job's lines go to its
+    run.log; a terminal also gets one progress line per job, failures always reach stderr.
+    """
+    job = HydraConfig.get().job.override_dirname or "defaults"
+    state = job_state(out_dir, digest(resolved_config(cfg)))
+    if state == "complete":
+        outcome = "skipped: complete with the same config"
+    elif state == "other":
+        outcome = job_failed(out_dir, job, f"{out_dir} holds a run of another config")
+    else:
+        if state == "incomplete":
+            job_log.info("redoing an incomplete run")
+            clear_outputs(out_dir)
+        try:
+            outcome = describe_line(run(cfg, out_dir, quiet=True))
+        except Exception as error:
+            reason = str(error) if isinstance(error, UserError) else repr(error)
+            outcome = job_failed(out_dir, job, reason)
+    job_log.info(outcome)  # a failure's reason is in failed.json and on stderr
+    if sys.stdout.isatty():
+        print(f"{progress(out_dir.parent)}  ({job}: {outcome})", flush=True)
+
+
+def job_failed(out_dir: Path, job: str, reason: str) -> str:
+    """Record a sweep job's failure (failed.json) and say so on stderr."""
+    write_json(out_dir / FAILED, {"error": reason})
+    print(f"troop: job {job} failed: {reason}", file=sys.stderr, flush=True)
+    return "failed"
+
+
+def entry() -> None:
+    """The command: Hydra's app, then the aggregate of a sweep that Hydra cut short."""
+    try:
+        main()
+    finally:
+        finish_sweep()
+
+
 if __name__ == "__main__":
-    main()
+    entry()

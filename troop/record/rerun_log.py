@@ -1,25 +1,33 @@
-"""`run.rrd`: the run as a Rerun recording, with a default blueprint (the paper's Figs. 6-9).
+"""`run.rrd`: the run as a Rerun recording with a default blueprint (the paper's Figs. 6-9).
 
-Entities (timelines `step` and `sim_time` = k dt; static ones logged once):
-  /world                      static flip y -> -y (2-D views draw y down); the map view's space
-  /world/map                  M_p (eq. 12) as a colour-mapped depth image in world units
-  /world/bounds, /world/obstacles(/width, /core), /world/goals(/tolerance)   static scene
-  /world/vehicles(/heading)   every vehicle's position and heading arrow at step k
-  /world/trails               one segment per vehicle per step (the view shows them up to the cursor)
-  /world/contour/{i}(/chosen) vehicle i's N contour points coloured by composite cost, the argmin
-  /costs/{i}/{term}           bar charts of the weighted terms at step k (Fig. 8), x = theta_m in degrees
-  /chosen/{i}/{term}          the chosen direction's terms over the steps (Fig. 7)
-  /separation/min, /separation/safe_distance, /separation/contact    time series
-  /events/arrivals            a text log line per arrival
-  /run/status                 static text, rewritten at close: complete or incomplete, and why
-Poses are sent for every vehicle, costs only for `cost_vehicles`; everything is sent as columns,
-`block_steps` steps at a time.
+Timelines `step` (k) and `sim_time` (k dt). Static entities are logged once, the rest is sent as
+columns, `block_steps` steps at a time; poses for every vehicle, costs for `cost_vehicles` only.
+
+  /world                       flips y (2-D views draw y down): the space of the map view
+  /world/map                   M_p (eq. 12) as a colour-mapped depth image in world units
+  /world/bounds                the workspace
+  /world/obstacles             centres labelled with c_i and v_i; /width and /core circles
+  /world/goals                 goal points; /tolerance circles around each vehicle's target
+  /world/vehicles              positions at step k, coloured by group; /heading arrows
+  /world/trails                one segment per vehicle per step (drawn from the start to the cursor)
+  /world/contour/{i}           vehicle i's N contour points coloured by composite cost (Step 5);
+                               the chosen one larger, with an arrow /chosen to it
+  /costs/{i}/{term}            the weighted terms at step k as bar charts over theta_m (Fig. 8)
+  /chosen/{i}/{term}           the chosen direction's terms over the steps (Fig. 7)
+  /separation/min              the smallest inter-vehicle distance; /safe_distance, /contact
+  /events/arrivals             one text line per arrival
+  /run/status                  complete or incomplete and why (also the recording property `status`)
 """
 
 from __future__ import annotations
 
+import logging
+import shutil
+import socket
+import sys
 from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import numpy as np
 import pyarrow as pa
@@ -27,20 +35,25 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from troop.config import PlannerConfig, RecordConfig, Viewer
+from troop.errors import UserError
 from troop.planner import contour_angles, unit_vectors
 from troop.recorder import RunOutcome, StepRecord
 from troop.simulation import Scenario, min_separation
 from troop.world import map_grid, obstacle_map
 
+logger = logging.getLogger("troop")
 APPLICATION_ID = "troop"
-TERMS = ("goal", "obstacle", "neighbour", "composite")
+MAP_COLORMAP = "magma"  # black where M_p is 0: group colours stand out
+VIEWER_PORT = 9876  # where a spawned viewer listens
+FLUSH_SECONDS = 30.0  # at close, how long a slow live viewer may take to receive the rest
+TERMS = ("goal", "obstacle", "neighbour", "composite")  # the order of PendingStep.costs
 TERM_COLOURS = {
     "goal": (44, 160, 44),
     "obstacle": (214, 39, 40),
     "neighbour": (148, 103, 189),
     "composite": (31, 119, 180),
 }
-GROUP_COLOURS = np.array(  # tab10
+GROUP_COLOURS = np.array(  # matplotlib's tab10
     [
         (31, 119, 180),
         (255, 127, 14),
@@ -55,24 +68,24 @@ GROUP_COLOURS = np.array(  # tab10
     ],
     dtype=np.uint8,
 )
-COST_COLOURS = np.array(  # the contour colours, cheapest first (plasma reversed)
-    [(240, 249, 33), (248, 149, 64), (204, 71, 120), (126, 3, 168), (13, 8, 135)], dtype=float
+COST_RAMP = np.array(  # contour colours from the cheapest to the dearest point (YlOrRd)
+    [(255, 255, 178), (254, 204, 92), (253, 141, 60), (240, 59, 32), (189, 0, 38)], dtype=float
 )
-LABELLED_VEHICLES = 20  # vehicles are labelled with their index in troops up to this size
+SMALL_TROOP = 20  # up to this size: labelled vehicles, bold trails and goal circles; beyond, faint
 BLUEPRINT_VEHICLES = 8  # the default blueprint has cost views for at most this many vehicles
 TENSOR_TYPE = rr.components.TensorDataBatch(np.zeros(1, np.float32)).as_arrow_array().type
-VIEWER_PORT = 9876  # where a spawned viewer listens
+STRIP_TYPE = rr.components.LineStrip2DBatch([[[0.0, 0.0], [1.0, 1.0]]]).as_arrow_array().type
 
 
 @dataclass(frozen=True)
 class PendingStep:
-    """One step kept until its block is sent; costs only for the recorded vehicles."""
+    """A step kept until its block is sent; costs of the recorded vehicles only."""
 
     step: int
     positions: np.ndarray  # (m, 2)
     headings: np.ndarray  # (m,)
     arrived: np.ndarray  # (m,) bool
-    costs: np.ndarray | None  # (4, c, N) float32 in TERMS order, None at the final pose
+    costs: np.ndarray | None  # (4, c, N) float32 in TERMS order; None at the final pose
     chosen: np.ndarray | None  # (c,)
 
 
@@ -87,9 +100,9 @@ class ArrowBatch:
 
 
 def tensor_rows(values: np.ndarray) -> pa.Array:
-    """(rows, n) -> an Arrow TensorData array of `rows` 1-D float32 tensors of length n.
+    """(rows, n) -> Arrow TensorData: `rows` 1-D float32 tensors of length n (bar chart values).
 
-    `rr.BarChart.columns` takes one tensor only, so the column is built here directly.
+    `rr.BarChart.columns` takes a single tensor, so the column is built here directly.
     """
     rows, n = values.shape
     starts = np.arange(rows + 1, dtype=np.int32)
@@ -105,56 +118,67 @@ def tensor_rows(values: np.ndarray) -> pa.Array:
         pa.array(np.ascontiguousarray(values, dtype=np.float32).ravel()),
         type=union[f32].type,
     )
+    type_ids = pa.py_buffer(np.full(rows, union.type_codes[f32], np.int8))
     buffer = pa.Array.from_buffers(
         type=union,
         length=rows,
-        buffers=[None, pa.py_buffer(np.full(rows, union.type_codes[f32], np.int8)), pa.py_buffer(starts[:-1])],
+        buffers=[None, type_ids, pa.py_buffer(starts[:-1])],
         children=children,
     )
     return pa.StructArray.from_arrays([shape, names, buffer], fields=list(TENSOR_TYPE))
 
 
+def segment_strips(segments: np.ndarray) -> pa.Array:
+    """(n, 2, 2) -> Arrow LineStrip2D: n strips of two points (cheaper than the generic path)."""
+    point_type = STRIP_TYPE.value_type
+    points = pa.FixedSizeListArray.from_arrays(
+        pa.array(np.ascontiguousarray(segments, dtype=np.float32).ravel()), type=point_type
+    )
+    offsets = pa.array(np.arange(0, 2 * len(segments) + 1, 2, dtype=np.int32))
+    return pa.ListArray.from_arrays(offsets, points, type=STRIP_TYPE)
+
+
+def column(
+    descriptor: rr.ComponentDescriptor, array: pa.Array, lengths: np.ndarray | None = None
+) -> rr.ComponentColumn:
+    """A column of `array`'s rows split into `lengths` rows per step (default: one)."""
+    return rr.ComponentColumn(descriptor, ArrowBatch(array), lengths=lengths)
+
+
 def cost_colours(composite: np.ndarray) -> np.ndarray:
-    """(..., N) composite costs -> (..., N, 3) uint8, each row scaled from its cheapest to dearest."""
+    """(..., N) composite costs -> (..., N, 3) uint8, each row ramped from cheapest to dearest."""
     low = composite.min(axis=-1, keepdims=True)
     span = np.maximum(composite.max(axis=-1, keepdims=True) - low, 1e-12)
-    where = (composite - low) / span * (len(COST_COLOURS) - 1)
-    stops = np.arange(len(COST_COLOURS))
-    channels = [np.interp(where, stops, COST_COLOURS[:, c]) for c in range(3)]
+    where = (composite - low) / span * (len(COST_RAMP) - 1)
+    stops = np.arange(len(COST_RAMP))
+    channels = [np.interp(where, stops, COST_RAMP[:, c]) for c in range(3)]
     return np.stack(channels, axis=-1).astype(np.uint8)
 
 
-def group_colours(groups: np.ndarray) -> np.ndarray:
-    """(m,) group indices -> (m, 3) uint8."""
-    return GROUP_COLOURS[groups % len(GROUP_COLOURS)]
+def group_colours(groups: np.ndarray, shade: float = 1.0) -> np.ndarray:
+    """(m,) group indices -> (m, 3) uint8, darkened toward black by `shade` < 1.
 
-
-def time_columns(steps: np.ndarray, dt: float) -> list[rr.TimeColumn]:
-    return [
-        rr.TimeColumn("step", sequence=steps),
-        rr.TimeColumn("sim_time", duration=steps * dt),
-    ]
+    Darker, not translucent: the viewer draws lines and circles opaque.
+    """
+    return (GROUP_COLOURS[groups % len(GROUP_COLOURS)] * shade).astype(np.uint8)
 
 
 def status_text(scenario: Scenario, outcome: RunOutcome | None) -> str:
-    """The run's status as Markdown: running, complete or incomplete (with the reason)."""
-    head = f"# troop: {scenario.name}\n\n{scenario.n_vehicles} vehicles, {len(scenario.obstacles)} obstacles\n\n"
+    """Markdown: the scenario, and complete or incomplete with the reason."""
+    head = (
+        f"# troop: {scenario.name}\n\n"
+        f"{scenario.n_vehicles} vehicles, {len(scenario.obstacles)} obstacles\n\n"
+    )
     if outcome is None:
-        return head + "**status: incomplete** (running, or stopped before the recording was closed)"
+        return head + "**incomplete**: running, or stopped before the recording was closed"
     status = "complete" if outcome.complete else "incomplete"
-    return head + f"**status: {status}** after {outcome.steps} steps ({outcome.reason})"
+    return head + f"**{status}** after {outcome.steps} steps ({outcome.reason})"
 
 
 def blueprint(scenario: Scenario, cost_vehicles: np.ndarray) -> rrb.Blueprint:
     """The map large on the left; cost bar charts, chosen terms, separation and events beside it."""
     lower, upper = scenario.workspace.lower, scenario.workspace.upper
     margin = 0.03 * float(np.max(upper - lower))
-    shown = [int(i) for i in cost_vehicles[:BLUEPRINT_VEHICLES]]
-    trails = rrb.VisibleTimeRanges(
-        timeline="step",
-        start=rrb.TimeRangeBoundary.infinite(),
-        end=rrb.TimeRangeBoundary.cursor_relative(seq=0),
-    )
     world = rrb.Spatial2DView(
         name="Troop on the obstacle map M_p",
         origin="/",
@@ -163,47 +187,108 @@ def blueprint(scenario: Scenario, cost_vehicles: np.ndarray) -> rrb.Blueprint:
             x_range=[lower[0] - margin, upper[0] + margin],
             y_range=[-upper[1] - margin, -lower[1] + margin],  # /world flips y
         ),
-        overrides={"/world/trails": trails},
-    )
-    plots: list[rrb.Container | rrb.View] = []
-    if shown:
-        plots.append(
-            rrb.Tabs(
-                *[rrb.BarChartView(name=f"Costs of vehicle {i} at the step", origin=f"/costs/{i}") for i in shown]
+        overrides={
+            "/world/trails": rrb.VisibleTimeRanges(
+                timeline="step",
+                start=rrb.TimeRangeBoundary.infinite(),
+                end=rrb.TimeRangeBoundary.cursor_relative(seq=0),
             )
-        )
+        },
+    )
+    shown = [int(i) for i in cost_vehicles[:BLUEPRINT_VEHICLES]]
+    plots: list[rrb.Container | rrb.View] = []
+    shares: list[float] = []
+    if shown:
+        plots.append(rrb.Tabs(*[cost_bars(i) for i in shown]))
         plots.append(
             rrb.Tabs(
                 *[
-                    rrb.TimeSeriesView(name=f"Chosen direction of vehicle {i}", origin=f"/chosen/{i}")
+                    rrb.TimeSeriesView(name=f"Vehicle {i}: chosen direction", origin=f"/chosen/{i}")
                     for i in shown
                 ]
             )
         )
-    plots.append(rrb.TimeSeriesView(name="Smallest separation", origin="/separation"))
+        shares += [2.0, 1.2]
+    if scenario.n_vehicles > 1:
+        plots.append(rrb.TimeSeriesView(name="Smallest separation", origin="/separation"))
+        shares.append(1.0)
     plots.append(
         rrb.Horizontal(
-            rrb.TextLogView(name="Arrivals", origin="/events"),
+            rrb.TextLogView(
+                name="Arrivals",
+                origin="/events",
+                columns=rrb.TextLogColumns(
+                    timeline_columns=[rrb.encodings.TimelineColumn("step")],
+                    text_log_columns=["body"],
+                ),
+            ),
             rrb.TextDocumentView(name="Run", origin="/run"),
         )
     )
+    shares.append(0.8)
     return rrb.Blueprint(
-        rrb.Horizontal(world, rrb.Vertical(*plots), column_shares=[3, 2]),
+        rrb.Horizontal(world, rrb.Vertical(*plots, row_shares=shares), column_shares=[3, 2]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(state="collapsed", timeline="step", play_state="playing"),
     )
 
 
-def sinks(record: RecordConfig, path: Path | None) -> list[rr.FileSink | rr.GrpcSink]:
-    """The file and/or the live viewer the recording goes to (spawning the viewer if asked)."""
+def cost_bars(vehicle: int) -> rrb.Grid:
+    """Vehicle i's four weighted terms over the contour at the cursor's step, one chart each."""
+    return rrb.Grid(
+        *[rrb.BarChartView(name=term, origin=f"/costs/{vehicle}/{term}") for term in TERMS],
+        grid_columns=2,
+        name=f"Vehicle {vehicle}: costs at the step",
+    )
+
+
+def viewer_executable() -> str | None:
+    """The `rerun` beside this Python when PATH has none (a venv run without activating it)."""
+    if shutil.which("rerun") is not None:
+        return None
+    beside = Path(sys.executable).parent / "rerun"
+    return str(beside) if beside.exists() else None
+
+
+def viewer_answers(url: str) -> bool:
+    """Whether something accepts connections at the host and port of a `rerun+http://` URL."""
+    address = urlsplit(url)
+    try:
+        with socket.create_connection((address.hostname, address.port or 80), timeout=2.0):
+            return True
+    except OSError:
+        return False
+
+
+def sinks(
+    record: RecordConfig, path: Path | None, stream: rr.RecordingStream
+) -> list[rr.FileSink | rr.GrpcSink]:
+    """The file and/or the live viewer the recording goes to (spawning the viewer if asked).
+
+    Raises UserError when the live viewer cannot be reached: streaming to nobody would hold
+    the end of the run for the flush timeout.
+    """
     targets: list[rr.FileSink | rr.GrpcSink] = []
     if path is not None:
         targets.append(rr.FileSink(str(path)))
     if record.viewer is Viewer.spawn:
-        rr.spawn(port=VIEWER_PORT, connect=False)
-        targets.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
+        url = f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"
+        rr.spawn(
+            port=VIEWER_PORT, connect=False, executable_path=viewer_executable(), recording=stream
+        )
+        if not viewer_answers(url):
+            raise UserError(
+                f"record.viewer=spawn: the Rerun viewer did not start on port {VIEWER_PORT} "
+                "(no display?); record.viewer=connect streams to one started elsewhere"
+            )
+        targets.append(rr.GrpcSink(url))
     elif record.viewer is Viewer.connect:
+        if not viewer_answers(record.viewer_url):
+            raise UserError(
+                f"record.viewer_url: no Rerun viewer answers at {record.viewer_url}; "
+                "start one with `rerun`, or use record.viewer=spawn"
+            )
         targets.append(rr.GrpcSink(record.viewer_url))
     if not targets:
         raise ValueError("RerunRecorder needs a path or a live viewer (record.viewer)")
@@ -228,31 +313,39 @@ class RerunRecorder:
         self.block_steps = max(record.block_steps, 1)
         self.directions = unit_vectors(contour_angles(planner.n_directions))  # (N, 2)
         self.pending: list[PendingStep] = []
-        self.previous: PendingStep | None = None  # the last step sent (trails, arrivals)
+        self.previous: PendingStep | None = None  # the last step sent (for trails and arrivals)
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
-        self.stream.set_sinks(*sinks(record, path), default_blueprint=blueprint(scenario, self.cost_vehicles))
-        self.stream.send_recording_name(f"{scenario.name} {recording_id}")
+        self.stream.set_sinks(
+            *sinks(record, path, self.stream),
+            default_blueprint=blueprint(scenario, self.cost_vehicles),
+        )
+        self.stream.send_recording_name(recording_id)
         self.log_world(record.map_cells)
         self.log_styles()
         self.log_status(None)
 
-    # -- static content ------------------------------------------------------------------------
+    # The static content ------------------------------------------------------------------------
 
     def log_world(self, cells: int) -> None:
-        """The flip of /world, the map M_p, bounds, obstacles and goals: once, static."""
+        """The flip of /world, the map M_p, the bounds, obstacles and goals."""
         s, log = self.scenario, self.stream.log
         log("/world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
         points, size = map_grid(s.workspace, cells)
-        field = obstacle_map(points, s.obstacles, self.planner.obstacle_combine).astype(np.float32)
+        field = obstacle_map(points, s.obstacles, self.planner.obstacle_combine)
+        field = field.astype(np.float32)  # row 0 at the lowest y, like the image's pixel row 0
+        top = max(float(field.max()), 1e-6)
         log(
             "/world/map",
-            rr.DepthImage(field, meter=1.0, colormap="viridis", depth_range=[0.0, max(float(field.max()), 1e-6)], draw_order=-10.0),
-            rr.Transform3D(translation=[*s.workspace.lower, 0.0], scale=[size[0], size[1], 1.0]),
+            rr.DepthImage(
+                field, meter=1.0, colormap=MAP_COLORMAP, depth_range=[0.0, top], draw_order=-10.0
+            ),
+            rr.Transform3D(translation=[*s.workspace.lower, 0.0], scale=[*size, 1.0]),
             static=True,
         )
+        extent = s.workspace.upper - s.workspace.lower
         log(
             "/world/bounds",
-            rr.Boxes2D(mins=s.workspace.lower, sizes=s.workspace.upper - s.workspace.lower, colors=(200, 200, 200), draw_order=5.0),
+            rr.Boxes2D(mins=s.workspace.lower, sizes=extent, colors=(220, 220, 220)),
             static=True,
         )
         self.log_obstacles()
@@ -261,190 +354,283 @@ class RerunRecorder:
     def log_obstacles(self) -> None:
         o, log = self.scenario.obstacles, self.stream.log
         labels = [f"c={c:.1f} v={v:.1f}" for c, v in zip(o.weights, o.widths, strict=True)]
-        log("/world/obstacles", rr.Points2D(o.centres, radii=0.1, colors=(255, 255, 255), labels=labels), static=True)
-        for name, scale, colour in (("width", 1.0, (255, 255, 255, 90)), ("core", self.scenario.core_radius, (255, 80, 80))):
+        log(
+            "/world/obstacles",
+            rr.Points2D(o.centres, radii=-2.0, colors=(255, 255, 255), labels=labels),
+            static=True,
+        )
+        rings = (
+            ("width", 1.0, (180, 180, 180)),
+            ("core", self.scenario.core_radius, (255, 80, 80)),
+        )
+        for name, scale, colour in rings:
             half = np.repeat(scale * o.widths[:, None], 2, axis=1)
-            log("/world/obstacles/" + name, rr.Ellipses2D(centers=o.centres, half_sizes=half, colors=colour, draw_order=6.0), static=True)
+            log(
+                f"/world/obstacles/{name}",
+                rr.Ellipses2D(centers=o.centres, half_sizes=half, colors=colour, line_radii=-1.0),
+                static=True,
+            )
 
     def log_goals(self) -> None:
         s, log = self.scenario, self.stream.log
-        colours = group_colours(np.arange(len(s.goals)))
-        labels = [f"goal {g}" for g in range(len(s.goals))]
-        log("/world/goals", rr.Points2D(s.goals, radii=0.3, colors=colours, labels=labels, draw_order=20.0), static=True)
+        g = len(s.goals)
+        log(
+            "/world/goals",
+            rr.Points2D(
+                s.goals,
+                radii=-4.0,
+                colors=group_colours(np.arange(g)),
+                labels=[f"goal {k}" for k in range(g)],
+                draw_order=35.0,
+            ),
+            static=True,
+        )
         if s.goal_tolerance is not None:
+            small = s.n_vehicles <= SMALL_TROOP
             targets, first = np.unique(s.targets, axis=0, return_index=True)
-            half = np.full_like(targets, s.goal_tolerance)
-            colours = group_colours(s.vehicle_group[first])
-            log("/world/goals/tolerance", rr.Ellipses2D(centers=targets, half_sizes=half, colors=colours, draw_order=7.0), static=True)
+            log(
+                "/world/goals/tolerance",
+                rr.Ellipses2D(
+                    centers=targets,
+                    half_sizes=np.full_like(targets, s.goal_tolerance),
+                    colors=group_colours(s.vehicle_group[first], shade=0.7 if small else 0.35),
+                    line_radii=-0.75,
+                ),
+                static=True,
+            )
 
     def log_styles(self) -> None:
-        """Static colours, sizes and names of everything sent per step."""
+        """Colours, sizes and names of what is sent per step: static, so sent once."""
         s, log = self.scenario, self.stream.log
         colours = group_colours(s.vehicle_group)
-        labelled = s.n_vehicles <= LABELLED_VEHICLES
+        small = s.n_vehicles <= SMALL_TROOP
+        labels = [str(i) for i in range(s.n_vehicles)] if small else None
         log(
             "/world/vehicles",
             rr.Points2D.from_fields(
                 radii=s.vehicle_radius,
                 colors=colours,
-                labels=[str(i) for i in range(s.n_vehicles)] if labelled else None,
-                show_labels=labelled,
+                labels=labels,
+                show_labels=small,
+                draw_order=40.0,
+            ),
+            static=True,
+        )
+        log(
+            "/world/vehicles/heading",
+            rr.Arrows2D.from_fields(colors=colours, radii=-1.0, draw_order=41.0),
+            static=True,
+        )
+        log(
+            "/world/trails",
+            rr.LineStrips2D.from_fields(
+                colors=group_colours(s.vehicle_group, shade=1.0 if small else 0.45),
+                radii=-1.0 if small else -0.5,
                 draw_order=30.0,
             ),
             static=True,
         )
-        log("/world/vehicles/heading", rr.Arrows2D.from_fields(colors=colours, radii=0.3 * s.vehicle_radius, draw_order=31.0), static=True)
-        log("/world/trails", rr.LineStrips2D.from_fields(colors=colours, radii=0.25 * s.vehicle_radius, draw_order=25.0), static=True)
         degrees = np.degrees(contour_angles(self.planner.n_directions)).astype(np.float32)
         for i in self.cost_vehicles:
+            log(
+                f"/world/contour/{i}",
+                rr.Points2D.from_fields(draw_order=45.0),
+                static=True,
+            )
+            log(
+                f"/world/contour/{i}/chosen",
+                rr.Arrows2D.from_fields(colors=(255, 255, 255), radii=-1.0, draw_order=46.0),
+                static=True,
+            )
             for term in TERMS:
-                log(
-                    f"/costs/{i}/{term}",
-                    [
-                        rr.components.TensorDataBatch(degrees).described(rr.BarChart.descriptor_abscissa()),
-                        rr.components.ColorBatch(TERM_COLOURS[term]).described(rr.BarChart.descriptor_color()),
-                    ],
-                    static=True,
-                )
-                log(f"/chosen/{i}/{term}", rr.SeriesLines(colors=TERM_COLOURS[term], names=term), static=True)
-            log(f"/world/contour/{i}/chosen", rr.Arrows2D.from_fields(colors=(255, 255, 255), radii=0.02, draw_order=41.0), static=True)
-        log("/separation/min", rr.SeriesLines(colors=(31, 119, 180), names="smallest separation"), static=True)
-        log("/separation/safe_distance", rr.SeriesLines(colors=(44, 160, 44), names="safe distance"), static=True)
-        log("/separation/contact", rr.SeriesLines(colors=(214, 39, 40), names="contact (2 radii)"), static=True)
+                abscissa = rr.components.TensorDataBatch(degrees)
+                colour = rr.components.ColorBatch(TERM_COLOURS[term])
+                bars = [
+                    abscissa.described(rr.BarChart.descriptor_abscissa()),
+                    colour.described(rr.BarChart.descriptor_color()),
+                ]
+                log(f"/costs/{i}/{term}", bars, static=True)
+                line = rr.SeriesLines(colors=TERM_COLOURS[term], names=term)
+                log(f"/chosen/{i}/{term}", line, static=True)
+        for name, colour, label in (
+            ("min", (31, 119, 180), "smallest separation"),
+            ("safe_distance", (44, 160, 44), "safe distance"),
+            ("contact", (214, 39, 40), "contact (2 radii)"),
+        ):
+            log(f"/separation/{name}", rr.SeriesLines(colors=colour, names=label), static=True)
 
     def log_status(self, outcome: RunOutcome | None) -> None:
-        """Static status text and recording property: incomplete until `close` says otherwise."""
-        text = status_text(self.scenario, outcome)
-        self.stream.log("/run/status", rr.TextDocument(text, media_type="text/markdown"), static=True)
-        values = {"status": "incomplete", "steps": -1, "reason": "running"}
-        if outcome is not None:
-            values = {
-                "status": "complete" if outcome.complete else "incomplete",
-                "steps": outcome.steps,
-                "reason": outcome.reason,
-            }
-        self.stream.send_property("run", rr.AnyValues(**values))
+        """The status text and property: incomplete until `close` says otherwise."""
+        text = rr.TextDocument(status_text(self.scenario, outcome), media_type="text/markdown")
+        self.stream.log("/run/status", text, static=True)
+        if outcome is None:
+            values = {"status": "incomplete", "steps": -1, "reason": "running"}
+        else:
+            status = "complete" if outcome.complete else "incomplete"
+            values = {"status": status, "steps": outcome.steps, "reason": outcome.reason}
+        self.stream.send_property("status", rr.AnyValues(**values))
 
-    # -- the steps -----------------------------------------------------------------------------
+    # The steps ---------------------------------------------------------------------------------
 
     def record(self, step: StepRecord) -> None:
         costs = chosen = None
         if step.costs is not None:
             rows = self.cost_vehicles
-            c = step.costs
-            costs = np.stack([getattr(c, term)[rows] for term in TERMS]).astype(np.float32)
-            chosen = c.chosen[rows]
-        self.pending.append(
-            PendingStep(step.step, step.positions.copy(), step.headings.copy(), step.arrived.copy(), costs, chosen)
+            costs = np.stack([getattr(step.costs, term)[rows] for term in TERMS])
+            costs = costs.astype(np.float32)
+            chosen = step.costs.chosen[rows]
+        pending = PendingStep(
+            step.step,
+            step.positions.copy(),
+            step.headings.copy(),
+            step.arrived.copy(),
+            costs,
+            chosen,
         )
+        self.pending.append(pending)
         if len(self.pending) >= self.block_steps:
             self.send_block()
 
     def close(self, outcome: RunOutcome) -> None:
+        """Send what is pending and the final status, then finish the file and the stream."""
         try:
             self.send_block()
             self.log_status(outcome)
-            self.stream.flush(timeout_sec=30.0)
+            self.stream.flush(timeout_sec=FLUSH_SECONDS)
+        except RuntimeError as error:  # a live viewer that went away: the file is still finished
+            logger.warning(f"the Rerun stream was not fully delivered: {error}")
         finally:
             self.stream.disconnect()
 
     def send_block(self) -> None:
-        """Send the pending steps as one block of columns per entity."""
+        """Send the pending steps: one block of columns per entity."""
         block, self.pending = self.pending, []
         if not block:
             return
         steps = np.array([p.step for p in block])
         positions = np.stack([p.positions for p in block]).astype(np.float32)  # (s, m, 2)
-        headings = np.stack([p.headings for p in block])
-        self.send_vehicles(steps, positions, headings)
+        self.send_vehicles(steps, positions, np.stack([p.headings for p in block]))
         self.send_trails(steps, positions)
         self.send_separation(steps, positions)
-        self.send_arrivals(steps, np.stack([p.arrived for p in block]))
-        costed = np.array([p.costs is not None for p in block])
-        if costed.any() and len(self.cost_vehicles):
+        arrived = np.stack([p.arrived for p in block])
+        self.send_arrivals(steps, arrived)
+        costed = [p.costs is not None for p in block]
+        if any(costed) and len(self.cost_vehicles):
             self.send_costs(
                 steps[costed],
                 np.stack([p.costs for p in block if p.costs is not None]),
                 np.stack([p.chosen for p in block if p.chosen is not None]),
                 positions[costed][:, self.cost_vehicles],
+                ~arrived[costed][:, self.cost_vehicles],
             )
         self.previous = block[-1]
 
-    def send(self, entity: str, steps: np.ndarray, columns: rr.ComponentColumnList | list[rr.ComponentColumn]) -> None:
-        self.stream.send_columns(entity, time_columns(steps, self.scenario.dt), columns)
+    def send(self, entity: str, steps: np.ndarray, columns: list[rr.ComponentColumn]) -> None:
+        times = [
+            rr.TimeColumn("step", sequence=steps),
+            rr.TimeColumn("sim_time", duration=steps * self.scenario.dt),
+        ]
+        self.stream.send_columns(entity, times, columns)
 
     def send_vehicles(self, steps: np.ndarray, positions: np.ndarray, headings: np.ndarray) -> None:
+        """positions (s, m, 2), headings (s, m) of every vehicle."""
         s, m = positions.shape[:2]
+        flat = positions.reshape(-1, 2)
         lengths = np.full(s, m)
-        self.send("/world/vehicles", steps, rr.Points2D.columns(positions=positions.reshape(-1, 2)).partition(lengths))
-        vectors = 3.0 * self.scenario.vehicle_radius * unit_vectors(headings.reshape(-1))
-        self.send(
-            "/world/vehicles/heading",
-            steps,
-            rr.Arrows2D.columns(origins=positions.reshape(-1, 2), vectors=vectors).partition(lengths),
-        )
+        vectors = 3.0 * self.scenario.vehicle_radius * unit_vectors(headings.ravel())
+        vehicles = rr.Points2D.columns(positions=flat).partition(lengths)
+        heading = rr.Arrows2D.columns(origins=flat, vectors=vectors).partition(lengths)
+        self.send("/world/vehicles", steps, list(vehicles))
+        self.send("/world/vehicles/heading", steps, list(heading))
 
     def send_trails(self, steps: np.ndarray, positions: np.ndarray) -> None:
-        """One segment per vehicle from pose k-1 to pose k, at step k (none at k = 0)."""
-        before = positions[:-1]
-        if self.previous is not None:
-            before = np.concatenate([self.previous.positions[None].astype(np.float32), before])
+        """At step k one segment per vehicle from pose k-1 to pose k (none at k = 0)."""
+        if self.previous is None:
+            before, steps, positions = positions[:-1], steps[1:], positions[1:]
         else:
-            steps, positions = steps[1:], positions[1:]
+            before = np.concatenate([self.previous.positions[None], positions[:-1]])
         if len(steps) == 0:
             return
         segments = np.stack([before, positions], axis=2).reshape(-1, 2, 2)
         lengths = np.full(len(steps), positions.shape[1])
-        self.send("/world/trails", steps, rr.LineStrips2D.columns(strips=segments).partition(lengths))
+        strips = column(rr.LineStrips2D.descriptor_strips(), segment_strips(segments), lengths)
+        self.send("/world/trails", steps, [strips])
 
     def send_separation(self, steps: np.ndarray, positions: np.ndarray) -> None:
+        """The smallest inter-vehicle distance per step, with the safe and contact distances."""
         if positions.shape[1] < 2:
             return
         smallest = np.array([min_separation(p) for p in positions])
-        self.send("/separation/min", steps, rr.Scalars.columns(scalars=smallest))
-        for entity, value in (
-            ("/separation/safe_distance", self.scenario.safe_distance),
-            ("/separation/contact", 2.0 * self.scenario.vehicle_radius),
-        ):
-            self.send(entity, steps, rr.Scalars.columns(scalars=np.full(len(steps), value)))
+        self.send("/separation/min", steps, list(rr.Scalars.columns(scalars=smallest)))
+        s = self.scenario
+        for name, value in (("safe_distance", s.safe_distance), ("contact", 2 * s.vehicle_radius)):
+            line = rr.Scalars.columns(scalars=np.full(len(steps), value))
+            self.send(f"/separation/{name}", steps, list(line))
 
     def send_arrivals(self, steps: np.ndarray, arrived: np.ndarray) -> None:
-        """A text line at the step each vehicle is first within tolerance of its goal."""
-        before = np.zeros_like(arrived[:1]) if self.previous is None else self.previous.arrived[None]
-        new = arrived & ~np.concatenate([before, arrived[:-1]])
-        rows, vehicles = np.nonzero(new)
+        """A text line at the first step each vehicle is within tolerance of its goal."""
+        if self.previous is None:
+            before = np.zeros_like(arrived[:1])
+        else:
+            before = self.previous.arrived[None]
+        rows, vehicles = np.nonzero(arrived & ~np.concatenate([before, arrived[:-1]]))
         if len(rows) == 0:
             return
         goals = self.scenario.vehicle_goal[vehicles]
-        texts = [f"vehicle {v} arrived at goal {g}" for v, g in zip(vehicles, goals, strict=True)]
-        self.send("/events/arrivals", steps[rows], rr.TextLog.columns(text=texts, level=["INFO"] * len(texts)))
+        texts = [
+            f"step {k}: vehicle {v} arrived at goal {g}"
+            for k, v, g in zip(steps[rows], vehicles, goals, strict=True)
+        ]
+        lines = rr.TextLog.columns(text=texts, level=["INFO"] * len(texts))
+        self.send("/events/arrivals", steps[rows], list(lines))
 
-    def send_costs(self, steps: np.ndarray, costs: np.ndarray, chosen: np.ndarray, positions: np.ndarray) -> None:
-        """Contours, bar charts and chosen terms of the recorded vehicles.
+    def send_costs(
+        self,
+        steps: np.ndarray,
+        costs: np.ndarray,
+        chosen: np.ndarray,
+        positions: np.ndarray,
+        moving: np.ndarray,
+    ) -> None:
+        """Contours, bar charts and chosen terms of the c recorded vehicles.
 
-        costs (s, 4, c, N), chosen (s, c), positions (s, c, 2) of the c recorded vehicles.
+        costs (s, 4, c, N), chosen (s, c), positions (s, c, 2), moving (s, c): not yet arrived.
         """
-        s, _, c, n = costs.shape
-        radius = self.planner.contour_radius
         picked = np.take_along_axis(costs, chosen[:, None, :, None], axis=3)[..., 0]  # (s, 4, c)
+        composite = TERMS.index("composite")
         for j, i in enumerate(self.cost_vehicles):
-            centre = positions[:, j]  # (s, 2)
-            points = centre[:, None, :] + radius * self.directions[None]  # (s, N, 2)
-            composite = costs[:, 3, j]  # (s, N)
-            radii = np.where(np.arange(n)[None] == chosen[:, j, None], 0.12, 0.06) * radius
-            self.send(
-                f"/world/contour/{i}",
-                steps,
-                rr.Points2D.columns(
-                    positions=points.reshape(-1, 2), colors=cost_colours(composite).reshape(-1, 3), radii=radii.ravel()
-                ).partition(np.full(s, n)),
-            )
-            self.send(
-                f"/world/contour/{i}/chosen",
-                steps,
-                rr.Arrows2D.columns(origins=centre, vectors=radius * self.directions[chosen[:, j]]),
+            self.send_contour(
+                i, steps, positions[:, j], costs[:, composite, j], chosen[:, j], moving[:, j]
             )
             for t, term in enumerate(TERMS):
-                values = rr.ComponentColumn(rr.BarChart.descriptor_values(), ArrowBatch(tensor_rows(costs[:, t, j])))
+                values = column(rr.BarChart.descriptor_values(), tensor_rows(costs[:, t, j]))
                 self.send(f"/costs/{i}/{term}", steps, [values])
-                self.send(f"/chosen/{i}/{term}", steps, rr.Scalars.columns(scalars=picked[:, t, j]))
+                scalars = rr.Scalars.columns(scalars=picked[:, t, j])
+                self.send(f"/chosen/{i}/{term}", steps, list(scalars))
+
+    def send_contour(
+        self,
+        vehicle: int,
+        steps: np.ndarray,
+        centre: np.ndarray,
+        composite: np.ndarray,
+        chosen: np.ndarray,
+        moving: np.ndarray,
+    ) -> None:
+        """A vehicle's contour coloured by composite cost, the chosen point larger with an arrow.
+
+        centre (s, 2), composite (s, N), chosen (s,), moving (s,): empty once it has arrived.
+        """
+        n, r = composite.shape[1], self.planner.contour_radius
+        points = centre[moving, None, :] + r * self.directions[None]  # (s', N, 2)
+        radii = np.where(np.arange(n)[None] == chosen[moving, None], 0.12 * r, 0.05 * r)
+        contour = rr.Points2D.columns(
+            positions=points.reshape(-1, 2),
+            colors=cost_colours(composite[moving]).reshape(-1, 3),
+            radii=radii.ravel(),
+        )
+        self.send(f"/world/contour/{vehicle}", steps, list(contour.partition(moving * n)))
+        arrow = rr.Arrows2D.columns(
+            origins=centre[moving], vectors=r * self.directions[chosen[moving]]
+        )
+        self.send(f"/world/contour/{vehicle}/chosen", steps, list(arrow.partition(moving * 1)))

@@ -1,0 +1,145 @@
+"""Sweeps: folder names, resuming, failures and progress around Hydra's launchers.
+
+A sweep folder is named after the sweep's own overrides (`sweep_name`), so re-running the same
+command resumes in the same folder while any other sweep, started when it may, gets its own.
+Each job's folder holds `run.json` once its outputs are complete (with the digest of its config),
+or `failed.json` when it failed; a re-run skips the first kind, redoes the rest.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import sys
+from pathlib import Path
+from typing import Any
+
+from hydra._internal.utils import get_args_parser
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+from pipelines.aggregate import aggregate
+from pipelines.read import LogError
+
+DONE, FAILED, SWEEP = "run.json", "failed.json", "sweep.json"
+OUTPUTS = ("run.mcap", "run.rrd", "timing.json", "metrics.json", "vehicles.parquet", "vehicles.csv")
+
+
+def digest(resolved: dict[str, Any]) -> str:
+    """sha256 of a resolved config (without Hydra's section)."""
+    return hashlib.sha256(json.dumps(resolved, sort_keys=True).encode()).hexdigest()
+
+
+def sweep_name() -> str:
+    """`<overrides>-<digest>` of this command's own overrides (Hydra's aside).
+
+    Registered with use_cache: Hydra copies the cache into every job's config, so all jobs of a
+    sweep, in any process, resolve the same folder.
+    """
+    args, _ = get_args_parser().parse_known_args(sys.argv[1:])
+    overrides = sorted(o for o in args.overrides if not o.lstrip("+~").startswith("hydra"))
+    key = json.dumps([args.config_name, args.config_dir, args.config_path, overrides])
+    readable = re.sub(r"[^A-Za-z0-9._=,+-]+", "_", "_".join(overrides))[:80] or "defaults"
+    return f"{readable}-{hashlib.sha256(key.encode()).hexdigest()[:8]}"
+
+
+OmegaConf.register_new_resolver("troop.sweep_name", sweep_name, use_cache=True)
+
+
+def job_state(folder: Path, config_digest: str) -> str:
+    """'new', 'complete' (same config), 'other' (another config) or 'incomplete'."""
+    done = folder / DONE
+    if done.exists():
+        try:
+            recorded = json.loads(done.read_text()).get("config_digest")
+        except ValueError:
+            recorded = None
+        if recorded == config_digest:
+            return "complete"
+        if recorded is not None:
+            return "other"
+    leftovers = [name for name in (*OUTPUTS, FAILED) if (folder / name).exists()]
+    return "incomplete" if leftovers else "new"
+
+
+def clear_outputs(folder: Path) -> None:
+    """Remove an incomplete or failed job's outputs before it is redone."""
+    for name in (*OUTPUTS, FAILED, DONE):
+        (folder / name).unlink(missing_ok=True)
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    partial = path.with_name(path.name + ".part")
+    partial.write_text(json.dumps(data, indent=2))
+    os.replace(partial, path)
+
+
+def count_jobs(task_overrides: list[str]) -> int:
+    """How many jobs the basic sweeper makes of these overrides (the product of the sweeps)."""
+    total = 1
+    for override in OverridesParser.create().parse_overrides(task_overrides):
+        if override.is_sweep_override():
+            total *= len(list(override.sweep_string_iterator()))
+    return total
+
+
+def progress(sweep_dir: Path) -> str:
+    """'done/total done, failed, left' from the job folders on disk."""
+    try:
+        total = json.loads((sweep_dir / SWEEP).read_text())["jobs"]
+    except (OSError, ValueError, KeyError):
+        return ""
+    done = len(list(sweep_dir.glob(f"*/{DONE}")))
+    failed = len(list(sweep_dir.glob(f"*/{FAILED}")))
+    return f"sweep: {done}/{total} done, {failed} failed, {total - done - failed} left"
+
+
+class SweepCallbacks(Callback):
+    """Refuse a used run folder; describe a sweep before it starts, aggregate it when it ends."""
+
+    sweep_dir: Path | None = None  # the sweep this process started, until it is aggregated
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        folder = Path(config.hydra.run.dir)
+        used = [name for name in ("run.mcap", "run.rrd") if (folder / name).exists()]
+        if used:
+            print(
+                f"troop: error: run folder {folder} already holds {used[0]}; "
+                "choose another hydra.run.dir",
+                file=sys.stderr,
+            )
+            sys.exit(2)
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        folder = Path(config.hydra.sweep.dir)
+        folder.mkdir(parents=True, exist_ok=True)
+        overrides = [str(o) for o in config.hydra.overrides.task]
+        jobs = count_jobs(overrides)
+        write_json(folder / SWEEP, {"argv": sys.argv, "overrides": overrides, "jobs": jobs})
+        SweepCallbacks.sweep_dir = folder
+        print(f"sweep {folder}: {jobs} jobs", flush=True)
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        finish_sweep()
+
+
+def finish_sweep() -> None:
+    """Aggregate the sweep this process ran (also when Hydra stopped early); exit 1 on failures."""
+    folder, SweepCallbacks.sweep_dir = SweepCallbacks.sweep_dir, None
+    if folder is None:
+        return
+    try:
+        runs, _ = aggregate([folder])
+    except LogError as error:
+        print(f"troop: sweep {folder}: nothing to aggregate ({error})", file=sys.stderr)
+        return
+    bad = runs[runs["status"] != "complete"]
+    complete = len(runs) - len(bad)
+    print(f"sweep {folder}: {complete} of {len(runs)} runs complete; see runs.csv, summary.csv")
+    for _, row in bad.iterrows():
+        print(f"  {row['status']}: {Path(row['run']).name}: {row['reason']}", file=sys.stderr)
+    if len(bad):
+        sys.exit(1)
