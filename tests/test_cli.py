@@ -617,18 +617,18 @@ def test_a_used_run_folder_is_refused_and_left_as_it_was(tmp_path: Path) -> None
     assert file_bytes(tmp_path / "run") == before
 
 
-def test_a_used_sweep_folder_is_refused_and_left_as_it_was(tmp_path: Path) -> None:
+def test_another_sweep_in_a_used_sweep_folder_leaves_the_first_runs_alone(tmp_path: Path) -> None:
     sweep = ["-m", "seed=1,2", "scenario.max_steps=3", f"hydra.sweep.dir={tmp_path / 'sweep'}"]
     first = troop(tmp_path, *sweep)
     assert_ok(first)
-    before = file_bytes(tmp_path / "sweep")
-    assert {"0/run.mcap", "1/run.mcap", "0/.hydra/config.yaml", "multirun.yaml"} <= set(before)
+    jobs = ("scenario.max_steps=3,seed=1", "scenario.max_steps=3,seed=2")
+    before = {job: file_bytes(tmp_path / "sweep" / job) for job in jobs}
+    assert all({"run.mcap", "run.json", ".hydra/config.yaml"} <= set(b) for b in before.values())
 
-    second = troop(tmp_path, *sweep, "scenario.max_steps=4")
-    assert second.returncode != 0, output(second)
-    assert "Traceback" not in output(second)
-    assert "hydra.sweep.dir" in second.stderr
-    assert file_bytes(tmp_path / "sweep") == before
+    second = troop(tmp_path, "-m", "seed=1,2", "scenario.max_steps=4", sweep[-1])
+    assert_ok(second)
+    assert {job: file_bytes(tmp_path / "sweep" / job) for job in jobs} == before
+    assert (tmp_path / "sweep" / "scenario.max_steps=4,seed=2" / "run.json").exists()
 
 
 # --- 7. interrupt ------------------------------------------------------------------------------

@@ -322,6 +322,7 @@ class RerunRecorder:
         self.stream.send_recording_name(recording_id)
         self.log_world(record.map_cells)
         self.log_styles()
+        self.log_cost_styles()
         self.log_status(None)
 
     # The static content ------------------------------------------------------------------------
@@ -400,7 +401,7 @@ class RerunRecorder:
             )
 
     def log_styles(self) -> None:
-        """Colours, sizes and names of what is sent per step: static, so sent once."""
+        """Colours, sizes and names of the poses and separations sent per step: static, once."""
         s, log = self.scenario, self.stream.log
         colours = group_colours(s.vehicle_group)
         small = s.n_vehicles <= SMALL_TROOP
@@ -430,34 +431,37 @@ class RerunRecorder:
             ),
             static=True,
         )
-        degrees = np.degrees(contour_angles(self.planner.n_directions)).astype(np.float32)
-        for i in self.cost_vehicles:
-            log(
-                f"/world/contour/{i}",
-                rr.Points2D.from_fields(draw_order=45.0),
-                static=True,
-            )
-            log(
-                f"/world/contour/{i}/chosen",
-                rr.Arrows2D.from_fields(colors=(255, 255, 255), radii=-1.0, draw_order=46.0),
-                static=True,
-            )
-            for term in TERMS:
-                abscissa = rr.components.TensorDataBatch(degrees)
-                colour = rr.components.ColorBatch(TERM_COLOURS[term])
-                bars = [
-                    abscissa.described(rr.BarChart.descriptor_abscissa()),
-                    colour.described(rr.BarChart.descriptor_color()),
-                ]
-                log(f"/costs/{i}/{term}", bars, static=True)
-                line = rr.SeriesLines(colors=TERM_COLOURS[term], names=term)
-                log(f"/chosen/{i}/{term}", line, static=True)
         for name, colour, label in (
             ("min", (31, 119, 180), "smallest separation"),
             ("safe_distance", (44, 160, 44), "safe distance"),
             ("contact", (214, 39, 40), "contact (2 radii)"),
         ):
             log(f"/separation/{name}", rr.SeriesLines(colors=colour, names=label), static=True)
+
+    def log_cost_styles(self) -> None:
+        """Bar chart abscissae (theta_m in degrees) and colours, line names, contour draw order."""
+        log = self.stream.log
+        degrees = rr.components.TensorDataBatch(
+            np.degrees(contour_angles(self.planner.n_directions)).astype(np.float32)
+        ).described(rr.BarChart.descriptor_abscissa())
+        bars = {
+            term: [
+                degrees,
+                rr.components.ColorBatch(colour).described(rr.BarChart.descriptor_color()),
+            ]
+            for term, colour in TERM_COLOURS.items()
+        }
+        lines = {
+            term: rr.SeriesLines(colors=colour, names=term) for term, colour in TERM_COLOURS.items()
+        }
+        contour = rr.Points2D.from_fields(draw_order=45.0)
+        chosen = rr.Arrows2D.from_fields(colors=(255, 255, 255), radii=-1.0, draw_order=46.0)
+        for i in self.cost_vehicles:
+            log(f"/world/contour/{i}", contour, static=True)
+            log(f"/world/contour/{i}/chosen", chosen, static=True)
+            for term in TERMS:
+                log(f"/costs/{i}/{term}", bars[term], static=True)
+                log(f"/chosen/{i}/{term}", lines[term], static=True)
 
     def log_status(self, outcome: RunOutcome | None) -> None:
         """The status text and property: incomplete until `close` says otherwise."""
