@@ -22,7 +22,6 @@ from typing import Any
 
 import pandas as pd
 import yaml
-from scipy import stats
 
 from pipelines.metrics import VERSION, metrics, write_atomically
 from pipelines.read import LogError
@@ -138,6 +137,8 @@ def mean_interval(values: pd.Series) -> tuple[float, float, float, float]:
     mean = float(v.mean())
     if len(v) == 1:
         return mean, math.nan, math.nan, math.nan
+    from scipy import stats  # slow to import: only when a summary is made
+
     std = float(v.std(ddof=1))
     half = float(stats.t.ppf(0.975, len(v) - 1)) * std / math.sqrt(len(v))
     return mean, std, mean - half, mean + half

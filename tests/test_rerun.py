@@ -8,6 +8,7 @@ requires every view of the default blueprint to draw without a report.
 
 from __future__ import annotations
 
+import os
 import socket
 import subprocess
 import sys
@@ -332,6 +333,11 @@ def settled_views(viewer: object, timeout: float = 20.0) -> list:
     return viewer.get_state().views
 
 
+def vulkan_driver_installed() -> bool:
+    folders = (Path("/usr/share/vulkan/icd.d"), Path("/etc/vulkan/icd.d"))
+    return any(any(folder.glob("*.json")) for folder in folders if folder.is_dir())
+
+
 def test_the_viewer_draws_every_view_without_a_problem_and_takes_a_live_stream(
     two_groups: Recorded,
     compose_config: Callable[..., Config],
@@ -339,6 +345,9 @@ def test_the_viewer_draws_every_view_without_a_problem_and_takes_a_live_stream(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     from rerun.experimental import ViewerClient
+
+    if not vulkan_driver_installed() and os.environ.get("CI") != "true":
+        pytest.skip("needs a Vulkan driver: apt-get install mesa-vulkan-drivers (CI installs it)")
 
     monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
     spawned = ViewerClient.spawn(

@@ -36,13 +36,12 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from pipelines.metrics import metrics
 from troop.config import Config, Viewer
 from troop.errors import UserError
 from troop.record.guard import HeldInterrupts
 from troop.record.mcap_log import McapRecorder
 from troop.record.progress import ProgressLine
-from troop.recorder import Recorder, Recorders, cost_vehicles
+from troop.recorder import Recorder, Recorders, RunOutcome, cost_vehicles
 from troop.scenario import build_scenario
 from troop.seeding import stream
 from troop.simulation import RunSummary, Scenario, simulate
@@ -120,6 +119,8 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunSummary:
     if not quiet:
         log.info(describe(summary))
     if config.record.mcap:
+        from pipelines.metrics import metrics  # pandas loads only when there is a log to read
+
         metrics(out_dir)  # the pipelines' first stage, from the log just written
         if not quiet:
             log.info(f"metrics: {out_dir / 'metrics.json'}, {out_dir / 'vehicles.parquet'}")
@@ -139,16 +140,23 @@ def open_recorders(
     for name in (name for name, on in wanted.items() if on):
         if (out_dir / name).exists():
             raise UserError(f"{out_dir / name} exists already; a run folder is never overwritten")
+    # The Rerun recorder first: it is the one that can fail to start (no viewer to connect to).
     recorders: list[Recorder] = []
-    if record.mcap:
-        mcap = McapRecorder(out_dir / "run.mcap", scenario, resolved, vehicles, record.map_cells)
-        recorders.append(mcap)
     if record.rrd or record.viewer is not Viewer.none:
         from troop.record.rerun_log import RerunRecorder  # rerun is imported only when used
 
         path = out_dir / "run.rrd" if record.rrd else None
         rid = recording_id(scenario.name, config.seed, resolved)
         recorders.append(RerunRecorder(scenario, config.planner, record, vehicles, rid, path))
+    if record.mcap:
+        try:
+            mcap = McapRecorder(
+                out_dir / "run.mcap", scenario, resolved, vehicles, record.map_cells
+            )
+        except BaseException as error:
+            Recorders(recorders).close(RunOutcome(False, 0, f"{type(error).__name__} at start"))
+            raise
+        recorders.append(mcap)
     return recorders
 
 

@@ -21,9 +21,6 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from pipelines.aggregate import aggregate
-from pipelines.read import LogError
-
 DONE, FAILED, SWEEP = "run.json", "failed.json", "sweep.json"
 OUTPUTS = ("run.mcap", "run.rrd", "timing.json", "metrics.json", "vehicles.parquet", "vehicles.csv")
 
@@ -131,6 +128,9 @@ def finish_sweep() -> None:
     folder, SweepCallbacks.sweep_dir = SweepCallbacks.sweep_dir, None
     if folder is None:
         return
+    from pipelines.aggregate import aggregate  # pandas and scipy load only when a sweep ends
+    from pipelines.read import LogError
+
     try:
         runs, _ = aggregate([folder])
     except LogError as error:
