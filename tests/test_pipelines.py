@@ -84,7 +84,8 @@ def write_log(
     costs = CostTerms(composite * 0.5, composite * 0.25, composite * 0.25, composite)
     for k, positions in enumerate(poses):
         last = k == len(poses) - 1
-        record = StepRecord(k, positions, np.zeros(m), np.zeros(m, bool), None if last else costs)
+        costs_k = None if last else costs
+        record = StepRecord(k, positions, np.zeros(m), np.zeros(m, bool), costs_k, math.inf)
         recorder.record(record)
     recorder.close(RunOutcome(complete, len(poses) - 1, "max_steps" if complete else "Boom"))
     if overrides is not None:
@@ -165,7 +166,9 @@ def test_mean_heading_change_wraps_angles(tmp_path: Path) -> None:
     for k, heading in enumerate(headings):
         costs = None if k == 2 else CostTerms(composite, composite, composite, composite)
         recorder.record(
-            StepRecord(k, np.array([[k, 0.0]]), np.array([heading]), np.zeros(1, bool), costs)
+            StepRecord(
+                k, np.array([[k, 0.0]]), np.array([heading]), np.zeros(1, bool), costs, math.inf
+            )
         )
     recorder.close(RunOutcome(True, 2, "max_steps"))
     metrics(folder)

@@ -24,7 +24,7 @@ def step_record(m: int, n: int, rng: np.random.Generator) -> StepRecord:
     costs = CostTerms(*terms, terms[0] + terms[1] + terms[2])
     headings = rng.uniform(-np.pi, np.pi, m)
     arrived = rng.random(m) < 0.5
-    return StepRecord(7, rng.normal(size=(m, 2)) * 10, headings, arrived, costs)
+    return StepRecord(7, rng.normal(size=(m, 2)) * 10, headings, arrived, costs, 1.0)
 
 
 def test_poses_decode_to_the_positions_and_headings():

@@ -133,6 +133,7 @@ class CostsConfig:
 class RecordConfig:
     mcap: bool = True  # write run.mcap (the source of truth for the pipelines)
     rrd: bool = True  # write run.rrd (the Rerun recording)
+    metrics: bool = True  # run the metrics stage on run.mcap at the end (needs mcap)
     costs: CostsConfig = field(default_factory=CostsConfig)
     map_cells: int = 200  # the obstacle map is sampled on map_cells x map_cells points
     block_steps: int = 50  # the Rerun recording is sent in columns of this many steps

@@ -29,6 +29,7 @@ class StepRecord:
     headings: np.ndarray  # (m,)
     arrived: np.ndarray  # (m,) bool
     costs: CostTerms | None
+    min_separation: float  # the smallest distance between two vehicles at pose k (inf if alone)
 
 
 @dataclass(frozen=True)

@@ -118,7 +118,7 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunSummary:
     write_timing(out_dir / "timing.json", summary)
     if not quiet:
         log.info(describe(summary))
-    if config.record.mcap:
+    if config.record.mcap and config.record.metrics:
         from pipelines.metrics import metrics  # pandas loads only when there is a log to read
 
         metrics(out_dir)  # the pipelines' first stage, from the log just written

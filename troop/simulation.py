@@ -138,7 +138,7 @@ def simulate(
     The recorder is closed whatever happens; an exception or Ctrl-C closes it as incomplete.
     """
     state = initial_state(scenario)
-    smallest = min_separation(state.positions)
+    smallest = float("inf")
     timings: list[float] = []
     k = 0
     try:
@@ -150,13 +150,20 @@ def simulate(
                 state.positions, state.predicted, scenario.targets, scenario.obstacles, planner
             )
             timings.append(time.perf_counter() - started)
-            recorder.record(StepRecord(k, state.positions, state.headings, state.arrived, costs))
+            separation = min_separation(state.positions)
+            smallest = min(smallest, separation)
+            recorder.record(
+                StepRecord(k, state.positions, state.headings, state.arrived, costs, separation)
+            )
             state = mark_arrivals(
                 advance(state, costs.chosen, scenario, planner, perturbation_rng), scenario, k + 1
             )
-            smallest = min(smallest, min_separation(state.positions))
             k += 1
-        recorder.record(StepRecord(k, state.positions, state.headings, state.arrived, None))
+        separation = min_separation(state.positions)
+        smallest = min(smallest, separation)
+        recorder.record(
+            StepRecord(k, state.positions, state.headings, state.arrived, None, separation)
+        )
     except BaseException as error:
         recorder.close(RunOutcome(complete=False, steps=k, reason=f"{type(error).__name__}"))
         raise

@@ -1,6 +1,7 @@
 # What a run records: run.mcap (the source of truth) and run.rrd (for the Rerun viewer).
 mcap: true
 rrd: true
+metrics: true         # the metrics stage at the end of the run (reads run.mcap)
 costs:
   vehicles: first      # whose cost vectors are recorded: all | first | listed
   first: 8             # with vehicles=first: vehicles 0..7 (all of a small troop)

@@ -4,3 +4,4 @@ defaults:
   - _self_
 mcap: false
 rrd: false
+metrics: false

@@ -38,7 +38,7 @@ from troop.config import PlannerConfig, RecordConfig, Viewer
 from troop.errors import UserError
 from troop.planner import contour_angles, unit_vectors
 from troop.recorder import RunOutcome, StepRecord
-from troop.simulation import Scenario, min_separation
+from troop.simulation import Scenario
 from troop.world import map_grid, obstacle_map
 
 logger = logging.getLogger("troop")
@@ -87,6 +87,7 @@ class PendingStep:
     arrived: np.ndarray  # (m,) bool
     costs: np.ndarray | None  # (4, c, N) float32 in TERMS order; None at the final pose
     chosen: np.ndarray | None  # (c,)
+    min_separation: float
 
 
 class ArrowBatch:
@@ -490,6 +491,7 @@ class RerunRecorder:
             step.arrived.copy(),
             costs,
             chosen,
+            step.min_separation,
         )
         self.pending.append(pending)
         if len(self.pending) >= self.block_steps:
@@ -515,7 +517,7 @@ class RerunRecorder:
         positions = np.stack([p.positions for p in block]).astype(np.float32)  # (s, m, 2)
         self.send_vehicles(steps, positions, np.stack([p.headings for p in block]))
         self.send_trails(steps, positions)
-        self.send_separation(steps, positions)
+        self.send_separation(steps, np.array([p.min_separation for p in block]))
         arrived = np.stack([p.arrived for p in block])
         self.send_arrivals(steps, arrived)
         costed = [p.costs is not None for p in block]
@@ -560,11 +562,10 @@ class RerunRecorder:
         strips = column(rr.LineStrips2D.descriptor_strips(), segment_strips(segments), lengths)
         self.send("/world/trails", steps, [strips])
 
-    def send_separation(self, steps: np.ndarray, positions: np.ndarray) -> None:
+    def send_separation(self, steps: np.ndarray, smallest: np.ndarray) -> None:
         """The smallest inter-vehicle distance per step, with the safe and contact distances."""
-        if positions.shape[1] < 2:
+        if self.scenario.n_vehicles < 2:
             return
-        smallest = np.array([min_separation(p) for p in positions])
         self.send("/separation/min", steps, list(rr.Scalars.columns(scalars=smallest)))
         s = self.scenario
         for name, value in (("safe_distance", s.safe_distance), ("contact", 2 * s.vehicle_radius)):
