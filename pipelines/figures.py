@@ -46,7 +46,7 @@ from matplotlib.patheffects import withStroke
 from scipy.special import stdtrit
 
 from pipelines.metrics import write_atomically
-from pipelines.read import LogError, RunLog, read_run
+from pipelines.read import LogError, RunLog, each_run, read_run
 
 DPI = 150
 MAP_SIZE = (7.0, 6.4)  # inches
@@ -549,15 +549,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--table needs --metric and --by")
     if args.table is None and (args.metric or args.by or args.out):
         parser.error("--metric, --by and --out go with --table")
-    failed = 0
-    for path in args.runs:
-        try:
-            written = run_figures(path)
-        except LogError as error:
-            print(f"pipelines.figures: error: {error}", file=sys.stderr)
-            failed += 1
-            continue
-        print(f"{written[0].parent}: {len(written)} figures")
+
+    def work(path: Path) -> str:
+        written = run_figures(path)
+        return f"{written[0].parent}: {len(written)} figures"
+
+    failed = each_run("figures", args.runs, work)
     if args.table is not None:
         try:
             print(table_figure(args.table, args.metric, args.by, args.out))

@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
-from pipelines.read import LogError, RunLog, read_run
+from pipelines.read import RunLog, each_run, read_run
 
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
@@ -193,19 +193,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--stuck-progress", type=float, default=STUCK_PROGRESS, help="distance")
     args = parser.parse_args(argv)
     rule = StuckRule(args.stuck_window, args.stuck_progress)
-    failed = 0
-    for path in args.paths:
-        try:
-            summary = metrics(path, rule)
-        except LogError as error:
-            print(f"pipelines.metrics: error: {error}", file=sys.stderr)
-            failed += 1
-            continue
-        print(
+
+    def work(path: Path) -> str:
+        summary = metrics(path, rule)
+        return (
             f"{summary['run']}: {summary['status']}, {summary['arrived']} of "
             f"{summary['n_vehicles']} arrived, success={summary['success']}"
         )
-    return 1 if failed else 0
+
+    return each_run("metrics", args.paths, work)
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ import argparse
 import json
 import struct
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -189,25 +190,35 @@ def read_timing(path: Path) -> dict[str, Any] | None:
         return None
 
 
+def each_run(stage: str, paths: list[Path], work: Callable[[Path], str]) -> int:
+    """Run a stage's `work` on every path, printing its line or a one-line error.
+
+    Returns the exit status: 1 if any path failed (the others still get their results).
+    """
+    failed = 0
+    for path in paths:
+        try:
+            print(work(path))
+        except LogError as error:
+            print(f"pipelines.{stage}: error: {error}", file=sys.stderr)
+            failed += 1
+    return 1 if failed else 0
+
+
+def describe(path: Path) -> str:
+    log = read_run(path)
+    return (
+        f"{log.path}: {log.status} ({log.reason}), {log.steps} steps, {log.n_vehicles} "
+        f"vehicles, cost vectors of {len(log.cost_vehicles)}"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m pipelines.read", description="Describe a run's log (run.mcap)."
     )
     parser.add_argument("paths", nargs="+", type=Path, help="run.mcap files or run folders")
-    args = parser.parse_args(argv)
-    failed = 0
-    for path in args.paths:
-        try:
-            log = read_run(path)
-        except LogError as error:
-            print(f"pipelines.read: error: {error}", file=sys.stderr)
-            failed += 1
-            continue
-        print(
-            f"{log.path}: {log.status} ({log.reason}), {log.steps} steps, {log.n_vehicles} "
-            f"vehicles, cost vectors of {len(log.cost_vehicles)}"
-        )
-    return 1 if failed else 0
+    return each_run("read", parser.parse_args(argv).paths, describe)
 
 
 if __name__ == "__main__":

@@ -768,27 +768,23 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Installed:
             ".git", "build", "dist", "*.egg-info", "__pycache__", ".*_cache", "outputs", ".venv"
         ),
     )
-    pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
-    wheels = root / "wheel"
-    built = subprocess.run(
-        [*pip, "wheel", "--no-deps", "-w", str(wheels), str(source)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert built.returncode == 0, output(built)
+    wheels, site = root / "wheel", root / "site"
+    pip("wheel", "--no-deps", "-w", str(wheels), str(source))
     (wheel,) = wheels.glob("troop-*.whl")
-    site = root / "site"
+    pip("install", "--no-deps", "--target", str(site), str(wheel))
+    elsewhere = root / "elsewhere"
+    elsewhere.mkdir()
+    return Installed(site, clean_env(PYTHONPATH=str(site)), elsewhere)
+
+
+def pip(*args: str) -> None:
     done = subprocess.run(
-        [*pip, "install", "--no-deps", "--target", str(site), str(wheel)],
+        [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q", *args],
         capture_output=True,
         text=True,
         timeout=600,
     )
     assert done.returncode == 0, output(done)
-    elsewhere = root / "elsewhere"
-    elsewhere.mkdir()
-    return Installed(site, clean_env(PYTHONPATH=str(site)), elsewhere)
 
 
 def installed_files(installed: Installed) -> dict[str, Any]:
