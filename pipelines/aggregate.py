@@ -23,7 +23,8 @@ from typing import Any
 import pandas as pd
 import yaml
 
-from pipelines.metrics import VERSION, metrics, write_atomically
+from pipelines.files import write_atomically
+from pipelines.metrics import VERSION, metrics
 from pipelines.read import LogError
 
 NUMERIC = (

@@ -45,7 +45,7 @@ from matplotlib.patches import Circle
 from matplotlib.patheffects import withStroke
 from scipy.special import stdtrit
 
-from pipelines.metrics import write_atomically
+from pipelines.files import write_atomically
 from pipelines.read import LogError, RunLog, each_run, read_run
 
 DPI = 150

@@ -13,8 +13,6 @@ its goal over the last `stuck_window` steps (the potential field's local minimum
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +22,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from pipelines.files import write_atomically, write_json
 from pipelines.read import RunLog, each_run, read_run
 
 STUCK_WINDOW = 100  # steps
@@ -172,15 +171,8 @@ def metrics(path: str | Path, rule: StuckRule = StuckRule()) -> dict[str, Any]:
     folder = log.path.parent
     write_atomically(folder / "vehicles.parquet", lambda p: vehicles.to_parquet(p, index=False))
     write_atomically(folder / "vehicles.csv", lambda p: vehicles.to_csv(p, index=False))
-    write_atomically(folder / "metrics.json", lambda p: p.write_text(json.dumps(summary, indent=2)))
+    write_json(folder / "metrics.json", summary)
     return summary
-
-
-def write_atomically(path: Path, write: Any) -> None:
-    """Write through a temporary file, so a reader never sees half a table."""
-    partial = path.with_name(path.name + ".part")
-    write(partial)
-    os.replace(partial, path)
 
 
 def main(argv: list[str] | None = None) -> int:

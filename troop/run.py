@@ -21,11 +21,8 @@ if __name__ == "__main__":  # the CLI only: importing troop.run leaves Ctrl-C al
     signal.signal(signal.SIGINT, interrupted_while_starting)
 
 import dataclasses
-import hashlib
 import importlib.util
-import json
 import logging
-import os
 import time
 from pathlib import Path
 from typing import Any
@@ -36,6 +33,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from pipelines.files import write_json
 from troop.config import Config, Viewer
 from troop.errors import UserError
 from troop.record.guard import HeldInterrupts
@@ -53,7 +51,6 @@ from troop.sweep import (
     finish_sweep,
     job_state,
     progress,
-    write_json,
 )
 from troop.validate import check_vehicle_indices, validate
 
@@ -162,8 +159,8 @@ def open_recorders(
 
 def recording_id(scenario: str, seed: int, resolved: dict[str, Any]) -> str:
     """Names a run in the viewer: the same config and seed replace, other configs stay apart."""
-    text = json.dumps({k: v for k, v in resolved.items() if k != "record"}, sort_keys=True)
-    return f"{scenario}-seed{seed}-{hashlib.sha256(text.encode()).hexdigest()[:8]}"
+    simulated = {k: v for k, v in resolved.items() if k != "record"}
+    return f"{scenario}-seed{seed}-{digest(simulated)[:8]}"
 
 
 def write_timing(path: Path, summary: RunSummary) -> None:
@@ -175,9 +172,7 @@ def write_timing(path: Path, summary: RunSummary) -> None:
         "planner_ms_per_step": 1e3 * sum(seconds) / max(len(seconds), 1),
         "planner_seconds": seconds,
     }
-    partial = path.with_suffix(".json.part")
-    partial.write_text(json.dumps(data))
-    os.replace(partial, path)
+    write_json(path, data)
 
 
 def describe_line(summary: RunSummary) -> str:

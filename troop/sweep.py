@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 import sys
 from pathlib import Path
@@ -20,6 +19,8 @@ from hydra._internal.utils import get_args_parser
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
+
+from pipelines.files import write_json
 
 DONE, FAILED, SWEEP = "run.json", "failed.json", "sweep.json"
 OUTPUTS = ("run.mcap", "run.rrd", "timing.json", "metrics.json", "vehicles.parquet", "vehicles.csv")
@@ -66,12 +67,6 @@ def clear_outputs(folder: Path) -> None:
     """Remove an incomplete or failed job's outputs before it is redone."""
     for name in (*OUTPUTS, FAILED, DONE):
         (folder / name).unlink(missing_ok=True)
-
-
-def write_json(path: Path, data: dict[str, Any]) -> None:
-    partial = path.with_name(path.name + ".part")
-    partial.write_text(json.dumps(data, indent=2))
-    os.replace(partial, path)
 
 
 def count_jobs(task_overrides: list[str]) -> int:
