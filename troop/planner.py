@@ -53,18 +53,21 @@ def goal_cost(
     radius: float,
     targets: np.ndarray,
     kind: GoalCost,
+    weight: float = 1.0,
 ) -> np.ndarray:
-    """(m, N) distance (paper) or squared distance (Passino) from each contour point to the goal.
+    """(m, N) weight times the distance (paper) or squared distance (Passino) to the goal.
 
-    ||p + r u - g||^2 = ||p - g||^2 + r^2 + 2 r (p - g).u
+    ||p + r u - g||^2 = ||p - g||^2 + r^2 + 2 r (p - g).u; the weight is folded into the
+    coefficients (w^2 under the root for the distance), so there is no pass to apply it.
     """
     d = positions - targets
     affine = np.empty((len(d), 3))  # squared = [2r dx, 2r dy, |d|^2 + r^2] @ [u_x; u_y; 1]
     affine[:, 0:2] = 2.0 * radius * d
     affine[:, 2] = np.einsum("ij,ij->i", d, d) + radius**2
-    squared = affine @ np.vstack([directions.T, np.ones(len(directions))])
-    np.maximum(squared, 0.0, out=squared)
-    return squared if kind is GoalCost.squared else np.sqrt(squared, out=squared)
+    affine *= weight if kind is GoalCost.squared else weight**2
+    cost = affine @ np.vstack([directions.T, np.ones(len(directions))])
+    np.maximum(cost, 0.0, out=cost)
+    return cost if kind is GoalCost.squared else np.sqrt(cost, out=cost)
 
 
 def obstacle_cost(
@@ -74,13 +77,16 @@ def obstacle_cost(
     obstacles: Obstacles,
     combine: ObstacleCombine,
     cutoff: float | None,
+    weight: float = 1.0,
 ) -> np.ndarray:
-    """(m, N) M_p (eq. 12) at every contour point.
+    """(m, N) weight times M_p (eq. 12) at every contour point (w c_i as each peak's weight).
 
     With a cutoff, an obstacle whose centre is farther than radius + cutoff * v_i from p_i is left
     out; each one left out is below c_i exp(-cutoff^2) at every contour point.
     """
     m, n = len(positions), len(obstacles)
+    if weight == 0.0:
+        return np.zeros((m, len(directions)))
     if cutoff is None:
         near = np.ones((m, n), dtype=bool)
     else:
@@ -94,7 +100,7 @@ def obstacle_cost(
         owner,
         obstacles.centres[peak],
         obstacles.widths[peak],
-        obstacles.weights[peak],
+        weight * obstacles.weights[peak],
         combine,
     )
 
@@ -122,14 +128,17 @@ def neighbour_cost(
     radius: float,
     width: float,
     cutoff: float,
+    weight: float = 1.0,
 ) -> np.ndarray:
-    """(m, N) sum over other vehicles j of exp(-||x_im - q_j||^2 / width^2).
+    """(m, N) weight times the sum over other vehicles j of exp(-||x_im - q_j||^2 / width^2).
 
     Peaks whose centre is farther than radius + cutoff * width from p_i are left out; each one
     left out is below exp(-cutoff^2) at every contour point. Evaluated in float32 (the log keeps
     float32 too): a kept peak's exponent is above -(2 radius / width + cutoff)^2, so its relative
     error is below that bound plus one, times 2^-23 (8e-6 for the defaults).
     """
+    if weight == 0.0:
+        return np.zeros((len(positions), len(directions)))
     pairs = neighbour_pairs(positions, predicted, radius + cutoff * width)
     ones = np.ones(len(pairs))
     return peaks_on_contour(
@@ -139,7 +148,7 @@ def neighbour_cost(
         pairs[:, 0],
         predicted[pairs[:, 1]],
         width * ones,
-        ones,
+        weight * ones,
         ObstacleCombine.sum,
         np.float32,
     )
@@ -155,19 +164,25 @@ def contour_costs(
     """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
     directions = unit_vectors(contour_angles(planner.n_directions))
     r = planner.contour_radius
-    goal = goal_cost(positions, directions, r, targets, planner.goal_cost)
-    goal *= planner.w_goal  # w2
+    goal = goal_cost(positions, directions, r, targets, planner.goal_cost, planner.w_goal)
     obstacle = obstacle_cost(
-        positions, directions, r, obstacles, planner.obstacle_combine, planner.obstacle_cutoff
+        positions,
+        directions,
+        r,
+        obstacles,
+        planner.obstacle_combine,
+        planner.obstacle_cutoff,
+        planner.w_obstacle,
     )
-    obstacle *= planner.w_obstacle  # w1
-    if planner.w_neighbour == 0.0:
-        neighbour = np.zeros_like(goal)
-    else:
-        neighbour = neighbour_cost(
-            positions, predicted, directions, r, planner.neighbour_width, planner.neighbour_cutoff
-        )
-        neighbour *= planner.w_neighbour
+    neighbour = neighbour_cost(
+        positions,
+        predicted,
+        directions,
+        r,
+        planner.neighbour_width,
+        planner.neighbour_cutoff,
+        planner.w_neighbour,
+    )
     composite = goal + obstacle
     composite += neighbour
     return CostTerms(goal, obstacle, neighbour, composite)
