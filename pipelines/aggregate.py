@@ -95,9 +95,16 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     except LogError as error:
         return {**row, **swept, "status": "failed", "reason": str(error)}
     config = summary.pop("config")
-    logged = {key: lookup(config, key) for key in swept}
-    values = {key: swept[key] if logged[key] is None else logged[key] for key in swept}
+    values = {key: swept_value(lookup(config, key), swept[key]) for key in swept}
     return {**row, **values, **summary}
+
+
+def swept_value(logged: Any, override: Any) -> Any:
+    """The logged value of a swept key; the override's own text where that is not a scalar
+    (a config group such as `planner=passino`, or a list)."""
+    if logged is None or isinstance(logged, dict | list):
+        return override if not isinstance(override, dict | list) else json.dumps(override)
+    return logged
 
 
 def read_failure(folder: Path) -> str | None:
@@ -172,11 +179,13 @@ def summarise(group: pd.DataFrame) -> dict[str, Any]:
     return row
 
 
-def whole_numbers(runs: pd.DataFrame, columns: list[str]) -> pd.DataFrame:
-    """Swept columns of whole numbers stay integers (nullable) despite failed runs' gaps."""
-    for column in columns:
-        values = runs[column].dropna()
-        if len(values) and all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+def table_of(rows: list[dict[str, Any]]) -> pd.DataFrame:
+    """The rows as a table; columns of whole numbers stay integers (nullable) despite the gaps
+    that failed runs leave."""
+    runs = pd.DataFrame(rows)
+    for column in runs.columns:
+        values = [row[column] for row in rows if row.get(column) is not None]
+        if values and all(isinstance(v, int) and not isinstance(v, bool) for v in values):
             runs[column] = runs[column].astype("Int64")
     return runs
 
@@ -201,7 +210,7 @@ def aggregate(paths: list[Path], out: Path | None = None) -> tuple[pd.DataFrame,
     swept_by_run = {folder: overrides(folder) for folder in folders}
     keys = sorted({key for values in swept_by_run.values() for key in values})
     rows = [run_row(f, {k: swept_by_run[f].get(k) for k in keys}) for f in folders]
-    runs = whole_numbers(pd.DataFrame(rows), keys)
+    runs = table_of(rows)
     summary = summary_table(runs, keys)
     out = out or (paths[0] if len(paths) == 1 and paths[0].is_dir() else common_parent(folders))
     for name, table in (("runs", runs), ("summary", summary)):

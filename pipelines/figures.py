@@ -442,9 +442,9 @@ def read_table(path: Path) -> pd.DataFrame:
     if not path.is_file():
         raise TableError(f"{path}: no such file")
     try:
-        return pd.read_parquet(path)
+        return pd.read_csv(path) if path.suffix == ".csv" else pd.read_parquet(path)
     except (OSError, ValueError) as error:
-        raise TableError(f"{path}: not a readable parquet table ({error})") from error
+        raise TableError(f"{path}: not a readable table (parquet or CSV) ({error})") from error
 
 
 def complete_rows(

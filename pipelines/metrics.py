@@ -111,7 +111,7 @@ def vehicle_table(log: RunLog, rule: StuckRule) -> pd.DataFrame:
             "min_clearance": finite_or_nan(clear.min(axis=0)),
             "steps_in_core": (clear < w["core_radius"]).sum(axis=0),
             "mean_heading_change": heading_change(log.headings, moving),
-            "stuck": stuck(distance, arrived, rule),
+            "stuck": stuck(distance, arrived, rule) & (w["goal_tolerance"] is not None),
         }
     )
 
@@ -175,14 +175,28 @@ def metrics(path: str | Path, rule: StuckRule = StuckRule()) -> dict[str, Any]:
     return summary
 
 
+def positive(kind: type) -> Any:
+    """An argparse type: a number of `kind` above 0."""
+
+    def parse(text: str) -> Any:
+        value = kind(text)
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"expected a number above 0, got {text}")
+        return value
+
+    return parse
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m pipelines.metrics",
         description="Write metrics.json and vehicles.parquet/.csv next to each run's log.",
     )
     parser.add_argument("paths", nargs="+", type=Path, help="run folders or run.mcap files")
-    parser.add_argument("--stuck-window", type=int, default=STUCK_WINDOW, help="steps")
-    parser.add_argument("--stuck-progress", type=float, default=STUCK_PROGRESS, help="distance")
+    parser.add_argument("--stuck-window", type=positive(int), default=STUCK_WINDOW, help="steps")
+    parser.add_argument(
+        "--stuck-progress", type=positive(float), default=STUCK_PROGRESS, help="distance"
+    )
     args = parser.parse_args(argv)
     rule = StuckRule(args.stuck_window, args.stuck_progress)
 

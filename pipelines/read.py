@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import struct
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -82,8 +81,10 @@ def read_run(path: str | Path) -> RunLog:
         with path.open("rb") as file:
             return decode(path, file)
     except McapError as error:
-        raise LogError(f"{path}: not a readable MCAP file ({error})") from error
-    except (ValueError, KeyError, AttributeError, EOFError, struct.error) as error:
+        raise LogError(f"{path}: corrupt, not a readable MCAP file ({error})") from error
+    except LogError:
+        raise
+    except Exception as error:  # any decoding failure (protobuf, zstd, record layout...)
         raise LogError(
             f"{path}: corrupt, truncated or not a troop run log ({type(error).__name__}: {error})"
         ) from error
@@ -102,7 +103,7 @@ def check_ends(path: Path) -> None:
 
 
 def decode(path: Path, file: Any) -> RunLog:
-    reader = make_reader(file, decoder_factories=[DecoderFactory()])
+    reader = make_reader(file, validate_crcs=True, decoder_factories=[DecoderFactory()])
     if reader.get_summary() is None:
         raise LogError(
             f"{path}: truncated (no summary section): the run was killed or the file was cut"

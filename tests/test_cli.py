@@ -885,3 +885,30 @@ def test_a_listed_vehicle_that_does_not_exist_is_refused(tmp_path: Path) -> None
     assert "record.costs.listed[1]: expected a vehicle index below 4, got 4" in result.stderr
     assert "Traceback" not in output(result)
     assert not (tmp_path / "run" / "run.mcap").exists()
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("planner.contour_radius=inf", "planner.contour_radius"),
+        ("planner.w_goal=inf", "planner.w_goal"),
+        ("scenario.dt=inf", "scenario.dt"),
+        ("record.map_cells=100000", "record.map_cells"),
+        ("scenario.layout.n_vehicles=5", "scenario.layout.n_vehicles"),
+        ("scenario.obstacles.region.lower=[-30,-30]", "scenario.obstacles.region"),
+    ],
+)
+def test_more_bad_values_are_refused_in_one_line(tmp_path: Path, override: str, key: str) -> None:
+    result = troop(tmp_path, override)
+    assert result.returncode == 2, output(result)
+    assert "Traceback" not in output(result)
+    assert f"troop: error: {key}" in result.stderr
+    assert not (tmp_path / "run" / "run.mcap").exists()
+    assert not (tmp_path / "run" / "run.rrd").exists()
+
+
+def test_recording_no_cost_vectors_works(tmp_path: Path) -> None:
+    result = troop(tmp_path, "record.costs.first=0", "scenario.max_steps=5")
+    assert_ok(result)
+    log = read_log(tmp_path / "run" / "run.mcap")
+    assert all(len(m.decoded.vehicles) == 0 for m in log.costs) and len(log.costs) == 5

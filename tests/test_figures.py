@@ -273,5 +273,5 @@ def test_sweep_table_that_is_not_parquet(tmp_path: Path) -> None:
     result = figures(
         tmp_path, "--table", tmp_path / "runs.parquet", "--metric", "success", "--by", "seed"
     )
-    assert_one_line_error(result, "not a readable parquet table")
+    assert_one_line_error(result, "not a readable table")
     assert not (tmp_path / "figures").exists()

@@ -214,18 +214,27 @@ def foreign_mcap(path: Path) -> None:
         writer.finish()
 
 
-@pytest.mark.parametrize("kind", ["missing", "truncated", "foreign", "not mcap"])
+@pytest.mark.parametrize("kind", ["missing", "truncated", "foreign", "not mcap", "corrupt"])
 def test_bad_logs_raise_a_clear_error(kind: str, known_run: Path, tmp_path: Path) -> None:
     path = tmp_path / "bad.mcap"
     if kind == "truncated":
         path.write_bytes((known_run / "run.mcap").read_bytes()[:3000])
+    elif kind == "corrupt":  # garbage in the middle, both ends intact
+        data = bytearray((known_run / "run.mcap").read_bytes())
+        data[200:-200] = bytes(b ^ 0x5A for b in data[200:-200])
+        path.write_bytes(bytes(data))
     elif kind == "foreign":
         foreign_mcap(path)
     elif kind == "not mcap":
         path.write_text("hello")
     with pytest.raises(LogError, match=str(path)) as error:
         read_run(path)
-    expected = {"missing": "no such file", "truncated": "truncated", "foreign": "not a troop run"}
+    expected = {
+        "missing": "no such file",
+        "truncated": "truncated",
+        "foreign": "not a troop run",
+        "corrupt": "corrupt",
+    }
     assert expected.get(kind, "not an MCAP file") in str(error.value)
 
 

@@ -153,3 +153,38 @@ def test_a_small_ray_sweep_on_a_local_ray(tmp_path: Path) -> None:
         runs_table(tmp_path / "basic")[METRICS[:1] + METRICS[2:]],
         runs_table(tmp_path / "ray")[METRICS[:1] + METRICS[2:]],
     )
+
+
+def test_sweeping_a_config_group_gives_its_table_and_figure(tmp_path: Path) -> None:
+    folder = tmp_path / "sweep"
+    result = sweep(
+        tmp_path, "planner=paper,passino", "seed=0,1", *QUICK, f"hydra.sweep.dir={folder}"
+    )
+    assert result.returncode == 0, result.stderr
+    assert "Warning" not in result.stderr
+    summary = pd.read_csv(folder / "summary.csv")
+    assert sorted(summary["planner"]) == ["paper", "passino"]
+    assert (folder / "figures" / "success_by_planner.png").stat().st_size > 10_000
+
+
+def test_a_stale_failure_is_cleared_when_the_run_is_complete(tmp_path: Path) -> None:
+    folder = tmp_path / "sweep"
+    grid = ("seed=0", *QUICK, f"hydra.sweep.dir={folder}")
+    assert sweep(tmp_path, *grid).returncode == 0
+    (job,) = folder.glob("*/run.json")
+    (job.parent / "failed.json").write_text('{"error": "from an earlier attempt"}')
+    again = sweep(tmp_path, *grid)
+    assert again.returncode == 0, again.stderr
+    assert not (job.parent / "failed.json").exists()
+    assert (runs_table(folder)["status"] == "complete").all()
+
+
+def test_a_job_whose_outputs_went_missing_is_redone(tmp_path: Path) -> None:
+    folder = tmp_path / "sweep"
+    grid = ("seed=0", *QUICK, f"hydra.sweep.dir={folder}")
+    assert sweep(tmp_path, *grid).returncode == 0
+    (job,) = folder.glob("*/run.json")
+    (job.parent / "run.mcap").unlink()
+    assert sweep(tmp_path, *grid).returncode == 0
+    assert (job.parent / "run.mcap").exists()
+    assert "redoing an incomplete run" in (job.parent / "run.log").read_text()

@@ -82,7 +82,7 @@ class ObstaclesConfig:
 class LayoutConfig:
     """Starts and goals generated from the seed (for large troops)."""
 
-    n_vehicles: int = 1000
+    n_vehicles: int = 0  # 0: no generated layout (starts and goals are listed)
     n_groups: int = 4  # goal areas along the top edge; vehicle i belongs to group i % n_groups
     spacing: float = 2.0  # distance between neighbouring start slots and goal slots
 
@@ -96,7 +96,7 @@ class ScenarioConfig:
     starts: list[list[Any]] = field(default_factory=list)  # [[x, y], ...] one per vehicle
     goals: list[list[Any]] = field(default_factory=list)  # [[x, y], ...] one per goal
     vehicle_goal: list[int] = field(default_factory=list)  # goal index of each vehicle
-    layout: LayoutConfig | None = None  # generate starts/goals instead of listing them
+    layout: LayoutConfig = field(default_factory=LayoutConfig)  # n_vehicles > 0: generate them
     step_range: list[float] = field(default_factory=lambda: [0.1, 0.2])  # lambda_i ~ U[lo, hi]
     vehicle_radius: float = 0.25  # two vehicles touch below 2 radii
     safe_distance: float = 0.8  # Step 10: closer pairs are shifted apart

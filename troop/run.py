@@ -46,6 +46,7 @@ from troop.simulation import RunSummary, Scenario, simulate
 from troop.sweep import (
     DONE,
     FAILED,
+    OUTPUTS,
     clear_outputs,
     digest,
     finish_sweep,
@@ -122,7 +123,9 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunSummary:
         if not quiet:
             log.info(f"metrics: {out_dir / 'metrics.json'}, {out_dir / 'vehicles.parquet'}")
     wall = time.perf_counter() - started
-    write_json(out_dir / DONE, {"config_digest": digest(resolved), "wall_seconds": wall})
+    outputs = sorted(p.name for p in out_dir.iterdir() if p.name in OUTPUTS)
+    done = {"config_digest": digest(resolved), "outputs": outputs, "wall_seconds": wall}
+    write_json(out_dir / DONE, done)
     return summary
 
 
@@ -133,27 +136,36 @@ def open_recorders(
     record = config.record
     check_vehicle_indices(record.costs.listed, scenario.n_vehicles)
     vehicles = cost_vehicles(record.costs, scenario.n_vehicles)
-    wanted = {"run.mcap": record.mcap, "run.rrd": record.rrd}
-    for name in (name for name, on in wanted.items() if on):
-        if (out_dir / name).exists():
-            raise UserError(f"{out_dir / name} exists already; a run folder is never overwritten")
-    # The Rerun recorder first: it is the one that can fail to start (no viewer to connect to).
+    # Claim every output file first (exclusive create): a second run started into the same
+    # folder stops here, before it can touch the first one's files.
+    claimed: list[Path] = []
+    try:
+        for name, wanted in (("run.rrd", record.rrd), ("run.mcap", record.mcap)):
+            if wanted:
+                (out_dir / name).open("xb").close()
+                claimed.append(out_dir / name)
+    except FileExistsError as error:
+        for path in claimed:
+            path.unlink()
+        message = f"{error.filename} exists already; a run folder is never overwritten"
+        raise UserError(message) from None
     recorders: list[Recorder] = []
-    if record.rrd or record.viewer is not Viewer.none:
-        from troop.record.rerun_log import RerunRecorder  # rerun is imported only when used
+    try:
+        if record.rrd or record.viewer is not Viewer.none:
+            from troop.record.rerun_log import RerunRecorder  # rerun loads only when used
 
-        path = out_dir / "run.rrd" if record.rrd else None
-        rid = recording_id(scenario.name, config.seed, resolved)
-        recorders.append(RerunRecorder(scenario, config.planner, record, vehicles, rid, path))
-    if record.mcap:
-        try:
-            mcap = McapRecorder(
-                out_dir / "run.mcap", scenario, resolved, vehicles, record.map_cells
-            )
-        except BaseException as error:
-            Recorders(recorders).close(RunOutcome(False, 0, f"{type(error).__name__} at start"))
-            raise
-        recorders.append(mcap)
+            path = out_dir / "run.rrd" if record.rrd else None
+            rid = recording_id(scenario.name, config.seed, resolved)
+            recorders.append(RerunRecorder(scenario, config.planner, record, vehicles, rid, path))
+        if record.mcap:
+            mcap = out_dir / "run.mcap"
+            recorders.append(McapRecorder(mcap, scenario, resolved, vehicles, record.map_cells))
+    except BaseException as error:
+        Recorders(recorders).close(RunOutcome(False, 0, f"{type(error).__name__} at start"))
+        for path in claimed:
+            if path.exists() and path.stat().st_size == 0:
+                path.unlink()  # claimed but never written
+        raise
     return recorders
 
 
@@ -178,10 +190,7 @@ def write_timing(path: Path, summary: RunSummary) -> None:
 def describe_line(summary: RunSummary) -> str:
     """The summary in one line, for a sweep's jobs."""
     arrived = int((summary.arrival_step >= 0).sum())
-    return (
-        f"{arrived}/{len(summary.arrival_step)} arrived in {summary.steps} steps, "
-        f"smallest separation {summary.min_separation:.3f}"
-    )
+    return f"{arrived}/{len(summary.arrival_step)} arrived in {summary.steps} steps"
 
 
 def describe(summary: RunSummary) -> str:
@@ -197,7 +206,8 @@ def describe(summary: RunSummary) -> str:
             f"  vehicle {i}: " + (f"step {a}" if a >= 0 else "did not arrive")
             for i, a in enumerate(arrivals.tolist())
         ]
-    lines.append(f"smallest separation: {summary.min_separation:.3f}")
+    if len(arrivals) > 1:
+        lines.append(f"smallest separation: {summary.min_separation:.3f}")
     return "\n".join(lines)
 
 
@@ -230,6 +240,7 @@ def run_job(cfg: DictConfig, out_dir: Path) -> None:
     job = HydraConfig.get().job.override_dirname or "defaults"
     state = job_state(out_dir, digest(resolved_config(cfg)))
     if state == "complete":
+        (out_dir / FAILED).unlink(missing_ok=True)  # left by an earlier attempt, now stale
         outcome = "skipped: complete with the same config"
     elif state == "other":
         outcome = job_failed(out_dir, job, f"{out_dir} holds a run of another config")
@@ -255,11 +266,16 @@ def job_failed(out_dir: Path, job: str, reason: str) -> str:
 
 
 def entry() -> None:
-    """The command: Hydra's app, then the aggregate of a sweep that Hydra cut short."""
+    """The command: Hydra's app, and the aggregate of a sweep however it ended."""
     try:
         main()
-    finally:
-        finish_sweep()
+    except KeyboardInterrupt:
+        finish_sweep(failures_exit=False)
+        fail("sweep interrupted; run the same command again to finish it", 130)
+    except BaseException:
+        finish_sweep(failures_exit=False)
+        raise
+    finish_sweep()
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from troop.world import Obstacles, Workspace
 
 def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     """The scenario for `seed`. Raises ScenarioError when it cannot be built."""
-    if config.layout is not None:
+    if config.layout.n_vehicles > 0:
         workspace, starts, goals, vehicle_goal, targets = generated_layout(
             config.layout, stream(seed, "layout")
         )
@@ -28,6 +28,12 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     check_inside(workspace, starts, "scenario.starts")
     check_inside(workspace, goals, "scenario.goals")
     region = workspace if config.obstacles.region is None else box(config.obstacles.region)
+    if not workspace.contains(np.stack([region.lower, region.upper])).all():
+        raise ScenarioError(
+            f"scenario.obstacles.region: expected a box inside the workspace "
+            f"{workspace.lower.tolist()}..{workspace.upper.tolist()}, got "
+            f"{region.lower.tolist()}..{region.upper.tolist()}"
+        )
     obstacles = place_obstacles(
         config.obstacles,
         region,

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -48,16 +49,18 @@ OmegaConf.register_new_resolver("troop.sweep_name", sweep_name, use_cache=True)
 
 
 def job_state(folder: Path, config_digest: str) -> str:
-    """'new', 'complete' (same config), 'other' (another config) or 'incomplete'."""
+    """'new', 'complete' (same config, every output still there), 'other' (another config) or
+    'incomplete'."""
     done = folder / DONE
     if done.exists():
         try:
-            recorded = json.loads(done.read_text()).get("config_digest")
+            recorded = json.loads(done.read_text())
         except ValueError:
-            recorded = None
-        if recorded == config_digest:
+            recorded = {}
+        intact = all((folder / name).exists() for name in recorded.get("outputs", []))
+        if recorded.get("config_digest") == config_digest and intact:
             return "complete"
-        if recorded is not None:
+        if recorded.get("config_digest") not in (None, config_digest):
             return "other"
     leftovers = [name for name in (*OUTPUTS, FAILED) if (folder / name).exists()]
     return "incomplete" if leftovers else "new"
@@ -112,29 +115,42 @@ class SweepCallbacks(Callback):
         jobs = count_jobs(overrides)
         write_json(folder / SWEEP, {"argv": sys.argv, "overrides": overrides, "jobs": jobs})
         SweepCallbacks.sweep_dir = folder
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C ends the sweep cleanly
         print(f"sweep {folder}: {jobs} jobs", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         finish_sweep()
 
 
-def finish_sweep() -> None:
-    """Aggregate the sweep this process ran (also when Hydra stopped early); exit 1 on failures."""
+def finish_sweep(failures_exit: bool = True) -> None:
+    """Aggregate the sweep this process ran (also when Hydra stopped early) into its tables and
+    one figure; exit 1 when a run failed (unless the sweep is already exiting)."""
     folder, SweepCallbacks.sweep_dir = SweepCallbacks.sweep_dir, None
     if folder is None:
         return
     from pipelines.aggregate import aggregate  # pandas and scipy load only when a sweep ends
-    from pipelines.read import LogError
 
     try:
-        runs, _ = aggregate([folder])
-    except LogError as error:
-        print(f"troop: sweep {folder}: nothing to aggregate ({error})", file=sys.stderr)
-        return
+        runs, summary = aggregate([folder])
+        figure = sweep_figure(folder, runs, summary)
+    except Exception as error:  # the sweep's runs are on disk whatever happens here
+        print(f"troop: error: aggregating sweep {folder}: {error}", file=sys.stderr)
+        sys.exit(1)
     bad = runs[runs["status"] != "complete"]
     complete = len(runs) - len(bad)
-    print(f"sweep {folder}: {complete} of {len(runs)} runs complete; see runs.csv, summary.csv")
+    shown = f", {figure.relative_to(folder)}" if figure else ""
+    print(f"sweep {folder}: {complete} of {len(runs)} runs complete; runs.csv, summary.csv{shown}")
     for _, row in bad.iterrows():
         print(f"  {row['status']}: {Path(row['run']).name}: {row['reason']}", file=sys.stderr)
-    if len(bad):
+    if len(bad) and failures_exit:
         sys.exit(1)
+
+
+def sweep_figure(folder: Path, runs: Any, summary: Any) -> Path | None:
+    """The success rate against the first swept parameter (seed aside), if there is one."""
+    swept = [c for c in summary.columns if c in runs.columns and c not in ("run", "status")]
+    if not swept or not (runs["status"] == "complete").any():
+        return None
+    from pipelines.figures import table_figure
+
+    return table_figure(folder / "runs.parquet", "success", swept[0])

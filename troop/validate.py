@@ -29,6 +29,7 @@ def check_record(record: RecordConfig) -> None:
     for i, vehicle in enumerate(record.costs.listed):
         at_least(vehicle, 0, f"record.costs.listed[{i}]")
     at_least(record.map_cells, 2, "record.map_cells")
+    at_most(record.map_cells, 4000, "record.map_cells")
     at_least(record.block_steps, 1, "record.block_steps")
 
 
@@ -42,17 +43,23 @@ def check_vehicle_indices(listed: Sequence[int], n_vehicles: int) -> None:
 
 
 def at_least(value: float, low: float, key: str) -> None:
-    if not value >= low:
-        raise ConfigError(key, f">= {low}", value)
+    if not (value >= low and math.isfinite(value)):
+        raise ConfigError(key, f"a finite number >= {low}", value)
 
 
 def positive(value: float, key: str) -> None:
-    if not value > 0:
-        raise ConfigError(key, "> 0", value)
+    if not (value > 0 and math.isfinite(value)):
+        raise ConfigError(key, "a finite number > 0", value)
+
+
+def at_most(value: float, high: float, key: str) -> None:
+    if not value <= high:
+        raise ConfigError(key, f"<= {high}", value)
 
 
 def ordered_range(values: Sequence[float], key: str, low: float = 0.0) -> None:
-    if len(values) != 2 or not low <= values[0] <= values[1]:
+    finite = all(math.isfinite(v) for v in values)
+    if len(values) != 2 or not finite or not low <= values[0] <= values[1]:
         raise ConfigError(key, f"[lo, hi] with {low} <= lo <= hi", list(values))
 
 
@@ -85,12 +92,16 @@ def check_planner(planner: PlannerConfig) -> None:
 
 
 def check_scenario(scenario: ScenarioConfig) -> None:
-    if scenario.layout is None:
+    at_least(scenario.layout.n_vehicles, 0, "scenario.layout.n_vehicles")
+    if scenario.layout.n_vehicles == 0:
         check_listed_troop(scenario)
     else:
         if scenario.starts or scenario.goals or scenario.vehicle_goal:
-            raise ConfigError("scenario.layout", "null when starts/goals are listed", "a layout")
-        at_least(scenario.layout.n_vehicles, 1, "scenario.layout.n_vehicles")
+            raise ConfigError(
+                "scenario.layout.n_vehicles",
+                "0 when starts/goals are listed (a generated layout is scenario=swarm)",
+                scenario.layout.n_vehicles,
+            )
         at_least(scenario.layout.n_groups, 1, "scenario.layout.n_groups")
         if scenario.layout.n_groups > scenario.layout.n_vehicles:
             raise ConfigError(

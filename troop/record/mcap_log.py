@@ -94,25 +94,30 @@ class McapRecorder:
     ) -> None:
         self.scenario = scenario
         self.cost_vehicles = cost_vehicles
-        self.file = open(path, "xb")  # noqa: SIM115 (closed in close())
-        self.writer = Writer(
-            self.file,
-            compression=CompressionType.ZSTD,
-            index_types=IndexType.ALL & ~IndexType.ATTACHMENT,
-        )
-        self.writer.start(profile="", library="troop")
-        self.channels = {
-            topic: self.writer.register_channel(
-                topic, MessageEncoding.Protobuf, register_schema(self.writer, message)
+        self.file = open(path, "wb")  # noqa: SIM115 (closed in close(); the run claimed the path)
+        try:
+            self.writer = Writer(
+                self.file,
+                compression=CompressionType.ZSTD,
+                index_types=IndexType.ALL & ~IndexType.ATTACHMENT,
             )
-            for topic, message in TOPICS.items()
-        }
-        self.sequence = dict.fromkeys(TOPICS, 0)
-        world = world_metadata(scenario, config["planner"])
-        world["cost_vehicles"] = json.dumps(cost_vehicles.tolist())
-        self.writer.add_metadata("troop.world", world)
-        self.writer.add_metadata("troop.config", {k: json.dumps(v) for k, v in config.items()})
-        self.write_world(map_cells, config["planner"]["obstacle_combine"])
+            self.writer.start(profile="", library="troop")
+            self.channels = {
+                topic: self.writer.register_channel(
+                    topic, MessageEncoding.Protobuf, register_schema(self.writer, message)
+                )
+                for topic, message in TOPICS.items()
+            }
+            self.sequence = dict.fromkeys(TOPICS, 0)
+            world = world_metadata(scenario, config["planner"])
+            world["cost_vehicles"] = json.dumps(cost_vehicles.tolist())
+            self.writer.add_metadata("troop.world", world)
+            self.writer.add_metadata("troop.config", {k: json.dumps(v) for k, v in config.items()})
+            self.write_world(map_cells, config["planner"]["obstacle_combine"])
+        except BaseException:
+            self.file.close()
+            path.unlink()  # nothing of the run is in it yet: no half-written log is left
+            raise
 
     def log_time(self, k: int) -> int:
         return EPOCH_NS + round(k * self.scenario.dt * 1e9)

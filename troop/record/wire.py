@@ -47,8 +47,8 @@ def bools(number: int, values: np.ndarray) -> np.ndarray:
 
 def packed_floats(number: int, values: np.ndarray) -> np.ndarray:
     """(m, N) -> (m, k + 4N): a packed repeated float field on every row."""
-    raw = np.ascontiguousarray(values, dtype="<f4").view(np.uint8).reshape(len(values), -1)
-    return submessages(number, raw)
+    raw = np.ascontiguousarray(values, dtype="<f4").view(np.uint8)
+    return submessages(number, raw.reshape(len(values), 4 * values.shape[1]))
 
 
 def submessages(number: int, rows: np.ndarray) -> np.ndarray:
