@@ -151,11 +151,11 @@ class Log:
 
     @property
     def poses(self) -> list[Message]:
-        return self.messages["/vehicles/poses"]
+        return self.messages.get("/vehicles/poses", [])
 
     @property
     def costs(self) -> list[Message]:
-        return self.messages["/vehicles/costs"]
+        return self.messages.get("/vehicles/costs", [])
 
 
 def read_log(path: Path) -> Log:
@@ -681,7 +681,7 @@ def test_ctrl_c_finishes_the_mcap_marked_incomplete(tmp_path: Path, delay: float
     assert len(log.costs) == len(log.poses)
     channels = log.summary.channels.values()
     counts = log.summary.statistics.channel_message_counts
-    assert {c.topic: counts[c.id] for c in channels} == {
+    assert {c.topic: counts[c.id] for c in channels if c.id in counts} == {
         topic: len(messages) for topic, messages in log.messages.items()
     }
     check = subprocess.run(

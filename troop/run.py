@@ -36,7 +36,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from pipelines.files import write_json
 from troop.config import Config, Viewer
 from troop.errors import UserError
-from troop.record.guard import HeldInterrupts
+from troop.record.guard import HeldInterrupts, interrupts_held
 from troop.record.mcap_log import McapRecorder
 from troop.record.progress import ProgressLine
 from troop.recorder import Recorder, Recorders, RunOutcome, cost_vehicles
@@ -151,17 +151,19 @@ def open_recorders(
         raise UserError(message) from None
     recorders: list[Recorder] = []
     try:
-        if record.rrd or record.viewer is not Viewer.none:
-            from troop.record.rerun_log import RerunRecorder  # rerun loads only when used
+        with interrupts_held():  # a Ctrl-C now arrives once both are open, and closes them
+            if record.rrd or record.viewer is not Viewer.none:
+                from troop.record.rerun_log import RerunRecorder  # rerun loads only when used
 
-            path = out_dir / "run.rrd" if record.rrd else None
-            rid = recording_id(scenario.name, config.seed, resolved)
-            recorders.append(RerunRecorder(scenario, config.planner, record, vehicles, rid, path))
-        if record.mcap:
-            mcap = out_dir / "run.mcap"
-            recorders.append(McapRecorder(mcap, scenario, resolved, vehicles, record.map_cells))
+                path = out_dir / "run.rrd" if record.rrd else None
+                rid = recording_id(scenario.name, config.seed, resolved)
+                rerun = RerunRecorder(scenario, config.planner, record, vehicles, rid, path)
+                recorders.append(rerun)
+            if record.mcap:
+                mcap = out_dir / "run.mcap"
+                recorders.append(McapRecorder(mcap, scenario, resolved, vehicles, record.map_cells))
     except BaseException as error:
-        Recorders(recorders).close(RunOutcome(False, 0, f"{type(error).__name__} at start"))
+        Recorders(recorders).close(RunOutcome(False, 0, type(error).__name__))
         for path in claimed:
             if path.exists() and path.stat().st_size == 0:
                 path.unlink()  # claimed but never written
