@@ -92,6 +92,11 @@ def map_axes(
     return ax
 
 
+def grey_map_axes(fig: Figure, log: RunLog, title: str) -> Axes:
+    """The obstacle map in grey: the backdrop of the figures that draw vehicles over it."""
+    return map_axes(fig, log, log.obstacle_map, "M$_p$ (cost)", "Greys", title)
+
+
 def draw_obstacles(ax: Axes, log: RunLog, ink: str) -> None:
     """Obstacle centres (white + edged in black, seen on any background) and cores (dashed
     circles of radius core_radius v_i, in `ink`)."""
@@ -185,12 +190,9 @@ def no_data(ax: Axes, text: str) -> None:
 def fig2_start(log: RunLog) -> Figure:
     fig = new_figure()
     m = log.n_vehicles
-    ax = map_axes(
+    ax = grey_map_axes(
         fig,
         log,
-        log.obstacle_map,
-        "M$_p$ (cost)",
-        "Greys",
         "Fig. 2: the vehicle at its starting point"
         if m == 1
         else f"Fig. 2: {m} vehicles at their starting points",
@@ -289,13 +291,8 @@ def path_lines(positions: np.ndarray) -> np.ndarray:
 def fig6_paths(log: RunLog) -> Figure:
     fig = new_figure()
     m = log.n_vehicles
-    ax = map_axes(
-        fig,
-        log,
-        log.obstacle_map,
-        "M$_p$ (cost)",
-        "Greys",
-        f"Figs. 6/9: paths of {m} vehicle{'s' * (m != 1)} over {log.steps} steps",
+    ax = grey_map_axes(
+        fig, log, f"Figs. 6/9: paths of {m} vehicle{'s' * (m != 1)} over {log.steps} steps"
     )
     scale = min(1.0, np.sqrt(10 / m))  # thinner and fainter lines for a swarm
     for g, members in groups(log):
