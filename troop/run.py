@@ -58,7 +58,6 @@ from troop.validate import check_vehicle_indices, validate
 log = logging.getLogger("troop")
 job_log = logging.getLogger("troop.job")
 ConfigStore.instance().store(name="troop_schema", node=Config)
-RUN_FILES = ("run.mcap", "run.rrd")
 
 
 def config_path() -> str:

@@ -36,7 +36,7 @@ import rerun.blueprint as rrb
 
 from troop.config import PlannerConfig, RecordConfig, Viewer
 from troop.errors import UserError
-from troop.planner import contour_angles, unit_vectors
+from troop.planner import contour_angles, sample_contour, unit_vectors
 from troop.recorder import RunOutcome, StepRecord
 from troop.simulation import Scenario
 from troop.world import map_grid, obstacle_map
@@ -627,7 +627,7 @@ class RerunRecorder:
         centre (s, 2), composite (s, N), chosen (s,), moving (s,): empty once it has arrived.
         """
         n, r = composite.shape[1], self.planner.contour_radius
-        points = centre[moving, None, :] + r * self.directions[None]  # (s', N, 2)
+        points = sample_contour(centre[moving], self.directions, r)  # (s', N, 2)
         radii = np.where(np.arange(n)[None] == chosen[moving, None], 0.12 * r, 0.05 * r)
         contour = rr.Points2D.columns(
             positions=points.reshape(-1, 2),
