@@ -188,3 +188,20 @@ def test_a_job_whose_outputs_went_missing_is_redone(tmp_path: Path) -> None:
     assert sweep(tmp_path, *grid).returncode == 0
     assert (job.parent / "run.mcap").exists()
     assert "redoing an incomplete run" in (job.parent / "run.log").read_text()
+
+
+def test_a_job_running_in_another_process_is_left_alone(tmp_path: Path) -> None:
+    import fcntl
+
+    folder = tmp_path / "sweep"
+    grid = ("seed=0,1", *QUICK, f"hydra.sweep.dir={folder}")
+    job = folder / "record.rrd=False,scenario.max_steps=40,seed=0"
+    job.mkdir(parents=True)
+    (job / "run.mcap").write_bytes(b"being written by another process")
+    with (job / ".lock").open("a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)  # as the other process's run would
+        result = sweep(tmp_path, *grid)
+    assert (job / "run.mcap").read_bytes() == b"being written by another process"
+    assert "skipped: running in another process" in (job / "run.log").read_text()
+    assert (folder / "record.rrd=False,scenario.max_steps=40,seed=1" / "run.json").exists()
+    assert result.returncode == 1  # the locked job is not complete: the table says so

@@ -50,6 +50,7 @@ from troop.sweep import (
     clear_outputs,
     digest,
     finish_sweep,
+    job_lock,
     job_state,
     progress,
 )
@@ -239,24 +240,31 @@ def run_job(cfg: DictConfig, out_dir: Path) -> None:
     run.log; a terminal also gets one progress line per job, failures always reach stderr.
     """
     job = HydraConfig.get().job.override_dirname or "defaults"
-    state = job_state(out_dir, digest(resolved_config(cfg)))
-    if state == "complete":
-        (out_dir / FAILED).unlink(missing_ok=True)  # left by an earlier attempt, now stale
-        outcome = "skipped: complete with the same config"
-    elif state == "other":
-        outcome = job_failed(out_dir, job, f"{out_dir} holds a run of another config")
-    else:
-        if state == "incomplete":
-            job_log.info("redoing an incomplete run")
-            clear_outputs(out_dir)
-        try:
-            outcome = describe_line(run(cfg, out_dir, quiet=True))
-        except Exception as error:
-            reason = str(error) if isinstance(error, UserError) else repr(error)
-            outcome = job_failed(out_dir, job, reason)
+    with job_lock(out_dir) as locked:
+        if not locked:  # the same job is running in another process: leave its folder be
+            outcome = "skipped: running in another process"
+        else:
+            outcome = job_outcome(cfg, out_dir, job)
     job_log.info(outcome)  # a failure's reason is in failed.json and on stderr
     if sys.stdout.isatty():
         print(f"{progress(out_dir.parent)}  ({job}: {outcome})", flush=True)
+
+
+def job_outcome(cfg: DictConfig, out_dir: Path, job: str) -> str:
+    state = job_state(out_dir, digest(resolved_config(cfg)))
+    if state == "complete":
+        (out_dir / FAILED).unlink(missing_ok=True)  # left by an earlier attempt, now stale
+        return "skipped: complete with the same config"
+    if state == "other":
+        return job_failed(out_dir, job, f"{out_dir} holds a run of another config")
+    if state == "incomplete":
+        job_log.info("redoing an incomplete run")
+        clear_outputs(out_dir)
+    try:
+        return describe_line(run(cfg, out_dir, quiet=True))
+    except Exception as error:
+        reason = str(error) if isinstance(error, UserError) else repr(error)
+        return job_failed(out_dir, job, reason)
 
 
 def job_failed(out_dir: Path, job: str, reason: str) -> str:

@@ -8,11 +8,14 @@ or `failed.json` when it failed; a re-run skips the first kind, redoes the rest.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import re
 import signal
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +67,22 @@ def job_state(folder: Path, config_digest: str) -> str:
             return "other"
     leftovers = [name for name in (*OUTPUTS, FAILED) if (folder / name).exists()]
     return "incomplete" if leftovers else "new"
+
+
+@contextmanager
+def job_lock(folder: Path) -> Iterator[bool]:
+    """Hold an exclusive lock on a job's folder (`.lock`), or yield False if another process
+    holds it. The lock goes with the process, so a crashed job never leaves it behind."""
+    with (folder / ".lock").open("a") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            yield False
+            return
+        try:
+            yield True
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def clear_outputs(folder: Path) -> None:
