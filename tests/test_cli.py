@@ -636,6 +636,17 @@ def test_another_sweep_in_a_used_sweep_folder_leaves_the_first_runs_alone(tmp_pa
 LONG = ("scenario=swarm", "scenario.layout.n_vehicles=200", "scenario.max_steps=100000")
 
 
+def start_long_run(tmp_path: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        command(*LONG, run_dir=tmp_path / "run"),
+        cwd=tmp_path,
+        env=clean_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
 def interrupt(process: subprocess.Popen[str]) -> tuple[str, str]:
     process.send_signal(signal.SIGINT)
     try:
@@ -648,14 +659,7 @@ def interrupt(process: subprocess.Popen[str]) -> tuple[str, str]:
 def test_ctrl_c_finishes_the_mcap_marked_incomplete(tmp_path: Path, delay: float) -> None:
     """Ctrl-C `delay` s after run.mcap starts growing: a finished file, nothing lost in it."""
     mcap = tmp_path / "run" / "run.mcap"
-    process = subprocess.Popen(
-        command(*LONG, run_dir=tmp_path / "run"),
-        cwd=tmp_path,
-        env=clean_env(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    process = start_long_run(tmp_path)
     try:
         deadline, first = time.monotonic() + 60, None
         while first is None or mcap.stat().st_size <= first:
@@ -692,14 +696,7 @@ def test_ctrl_c_finishes_the_mcap_marked_incomplete(tmp_path: Path, delay: float
 
 def test_ctrl_c_while_starting_is_quiet(tmp_path: Path) -> None:
     """Ctrl-C during the imports or composition: a message and a non-zero exit, no traceback."""
-    process = subprocess.Popen(
-        command(*LONG, run_dir=tmp_path / "run"),
-        cwd=tmp_path,
-        env=clean_env(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    process = start_long_run(tmp_path)
     time.sleep(0.4)
     out, err = interrupt(process)
     assert process.returncode != 0, out + err

@@ -6,13 +6,12 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.distance import pdist
 
 from troop.config import Config
 from troop.recorder import TrajectoryRecorder
 from troop.scenario import build_scenario
 from troop.seeding import stream
-from troop.simulation import Scenario, simulate
+from troop.simulation import Scenario, min_separation, simulate
 from troop.world import core_distances
 
 
@@ -31,7 +30,7 @@ class Verdict:
 
 def judge(scenario: Scenario, positions: np.ndarray, arrival_step: np.ndarray) -> Verdict:
     """(K+1, m, 2) positions of a run of `scenario` -> its Verdict."""
-    separation = np.array([pdist(p).min() if len(p) > 1 else np.inf for p in positions])
+    separation = np.array([min_separation(p) for p in positions])
     if len(scenario.obstacles):
         flat = core_distances(positions.reshape(-1, 2), scenario.obstacles)
         clearance = flat.reshape(len(positions), -1).min(axis=1)

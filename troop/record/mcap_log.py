@@ -31,6 +31,7 @@ from troop.config import ObstacleCombine
 from troop.planner import contour_angles
 from troop.record import wire
 from troop.record.cost_schema import CostVectors
+from troop.record.palette import group_colour
 from troop.recorder import RunOutcome, StepRecord
 from troop.simulation import Scenario
 from troop.world import map_grid, obstacle_map
@@ -44,7 +45,6 @@ TOPICS = {
     "/world/goals": SceneUpdate,
     "/world/obstacles": SceneUpdate,
 }
-GROUP_COLOURS = [(0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16)]
 
 
 def world_metadata(scenario: Scenario, planner: dict[str, Any]) -> dict[str, str]:
@@ -165,7 +165,7 @@ class McapRecorder:
         update = SceneUpdate()
         for g, goal in enumerate(s.goals):
             entity = update.entities.add(timestamp=self.stamp(0), frame_id=FRAME, id=f"goal {g}")
-            r, gr, b = GROUP_COLOURS[g % len(GROUP_COLOURS)]
+            r, gr, b = group_colour(g) / 255.0
             entity.spheres.add(
                 pose=Pose(position=Vector3(x=goal[0], y=goal[1]), orientation=Quaternion(w=1.0)),
                 size=Vector3(x=2 * radius, y=2 * radius, z=0.05),

@@ -37,6 +37,7 @@ import rerun.blueprint as rrb
 from troop.config import PlannerConfig, RecordConfig, Viewer
 from troop.errors import UserError
 from troop.planner import contour_angles, sample_contour, unit_vectors
+from troop.record.palette import GROUP_COLOURS
 from troop.recorder import RunOutcome, StepRecord
 from troop.simulation import Scenario
 from troop.world import map_grid, obstacle_map
@@ -53,21 +54,6 @@ TERM_COLOURS = {
     "neighbour": (148, 103, 189),
     "composite": (31, 119, 180),
 }
-GROUP_COLOURS = np.array(  # matplotlib's tab10
-    [
-        (31, 119, 180),
-        (255, 127, 14),
-        (44, 160, 44),
-        (214, 39, 40),
-        (148, 103, 189),
-        (140, 86, 75),
-        (227, 119, 194),
-        (127, 127, 127),
-        (188, 189, 34),
-        (23, 190, 207),
-    ],
-    dtype=np.uint8,
-)
 COST_RAMP = np.array(  # contour colours from the cheapest to the dearest point (YlOrRd)
     [(255, 255, 178), (254, 204, 92), (253, 141, 60), (240, 59, 32), (189, 0, 38)], dtype=float
 )
