@@ -15,11 +15,11 @@ import time
 
 import numpy as np
 
-from troop.config import LayoutConfig, PlannerConfig, ScenarioConfig
-from troop.planner import contour_costs
-from troop.scenario import build_scenario
-from troop.seeding import stream
-from troop.simulation import advance, initial_state, mark_arrivals
+from troop.app.configs import compose_config
+from troop.core.loop import advance, initial_state, mark_arrivals
+from troop.core.planners import make_planner
+from troop.core.scenario import build_scenario
+from troop.core.seeding import stream
 
 N_DIRECTIONS = 72
 N_OBSTACLES = 8
@@ -27,19 +27,24 @@ N_OBSTACLES = 8
 
 def step_ms(m: int, steps: int) -> float:
     """Median ms per step over `steps` steps after one warm-up step."""
-    config = ScenarioConfig(name="bench", layout=LayoutConfig(n_vehicles=m, n_groups=min(4, m)))
-    config.obstacles.count = N_OBSTACLES
-    scenario = build_scenario(config, seed=0)
-    planner = PlannerConfig(n_directions=N_DIRECTIONS)
+    config = compose_config(
+        "scenario=swarm",
+        f"scenario.layout.n_vehicles={m}",
+        f"scenario.layout.n_groups={min(4, m)}",
+        f"scenario.obstacles.count={N_OBSTACLES}",
+        f"planner.n_directions={N_DIRECTIONS}",
+    )
+    scenario = build_scenario(config.scenario, seed=0)
+    planner = make_planner(config.planner)
     rng = stream(0, "perturbation")
     state = initial_state(scenario)
+    obstacles = scenario.world.obstacles_at(0)
     times = []
     for k in range(steps + 1):
         started = time.perf_counter()
-        costs = contour_costs(
-            state.positions, state.predicted, scenario.targets, scenario.obstacles, planner
-        )
-        state = mark_arrivals(advance(state, costs.chosen, scenario, planner, rng), scenario, k + 1)
+        plan = planner.plan(state.positions, state.predicted, scenario.targets, obstacles)
+        state = advance(state, plan, scenario, planner.perturbation, rng)
+        state = mark_arrivals(state, scenario, k + 1)
         times.append(time.perf_counter() - started)
     return 1e3 * float(np.median(times[1:]))
 

@@ -11,11 +11,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from hydra import compose, initialize_config_module
-from omegaconf import OmegaConf
-
-import troop.run  # noqa: F401  (registers the config schema)
-from troop.outcome import run_seeds
+from troop.app.configs import compose_config
+from troop.core.judge import run_seeds
 
 
 def main() -> None:
@@ -23,8 +20,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=100, help="seeds 0..SEEDS-1")
     parser.add_argument("overrides", nargs="*", default=["scenario=two_groups"])
     args = parser.parse_args()
-    with initialize_config_module(version_base="1.3", config_module="troop.conf"):
-        config = OmegaConf.to_object(compose("config", overrides=args.overrides))
+    config = compose_config(*args.overrides)
     started = time.perf_counter()
     verdicts = run_seeds(config, range(args.seeds))
     seconds = time.perf_counter() - started

@@ -17,7 +17,7 @@ hydra:
     subdir: ${hydra.job.override_dirname}
   callbacks:
     sweep:
-      _target_: troop.sweep.SweepCallbacks
+      _target_: troop.app.sweep.SweepCallbacks
   job_logging:
     formatters:
       simple:

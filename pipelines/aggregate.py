@@ -23,9 +23,11 @@ from typing import Any
 import pandas as pd
 import yaml
 
-from pipelines.files import write_atomically
+from pipelines import stats
 from pipelines.metrics import VERSION, metrics
 from pipelines.read import LogError
+from troop.atomic import write_atomically
+from troop.log_contract import COMPLETE, FAILED_FILE, INCOMPLETE, LOG_FILE, METRICS_FILE
 
 NUMERIC = (
     "steps",
@@ -54,9 +56,9 @@ def find_runs(paths: list[Path]) -> list[Path]:
         if path.is_file():
             found.add(path.parent)
             continue
-        marks = [*path.rglob("run.mcap"), *(p.parent for p in path.rglob(".hydra"))]
-        found.update(m.parent if m.name == "run.mcap" else m for m in marks)
-        if (path / "run.mcap").exists() or (path / ".hydra").is_dir():
+        marks = [*path.rglob(LOG_FILE), *(p.parent for p in path.rglob(".hydra"))]
+        found.update(m.parent if m.name == LOG_FILE else m for m in marks)
+        if (path / LOG_FILE).exists() or (path / ".hydra").is_dir():
             found.add(path)
     return sorted(found)
 
@@ -110,14 +112,14 @@ def swept_value(logged: Any, override: Any) -> Any:
 def read_failure(folder: Path) -> str | None:
     """The error troop wrote to failed.json for a sweep job that failed, if any."""
     try:
-        return str(json.loads((folder / "failed.json").read_text())["error"])
+        return str(json.loads((folder / FAILED_FILE).read_text())["error"])
     except (OSError, ValueError, KeyError):
         return None
 
 
 def cached_metrics(folder: Path) -> dict[str, Any]:
     """metrics.json when newer than run.mcap, else computed from the log."""
-    log, cached = folder / "run.mcap", folder / "metrics.json"
+    log, cached = folder / LOG_FILE, folder / METRICS_FILE
     if not log.exists():
         raise LogError(f"{log}: no such file (the job did not write its log)")
     if cached.exists() and cached.stat().st_mtime >= log.stat().st_mtime:
@@ -127,42 +129,22 @@ def cached_metrics(folder: Path) -> dict[str, Any]:
     return metrics(folder)
 
 
-def wilson(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95% Wilson score interval of a binomial rate."""
-    if n == 0:
-        return math.nan, math.nan
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
-
-
 def mean_interval(values: pd.Series) -> tuple[float, float, float, float]:
-    """Mean, standard deviation and the 95% t interval of the finite values."""
-    v = pd.to_numeric(values, errors="coerce").dropna().to_numpy(dtype=float)
-    if len(v) == 0:
-        return (math.nan,) * 4
-    mean = float(v.mean())
-    if len(v) == 1:
-        return mean, math.nan, math.nan, math.nan
-    from scipy import stats  # slow to import: only when a summary is made
-
-    std = float(v.std(ddof=1))
-    half = float(stats.t.ppf(0.975, len(v) - 1)) * std / math.sqrt(len(v))
-    return mean, std, mean - half, mean + half
+    """Mean, standard deviation and the 95% t interval of the numeric values."""
+    return stats.mean_interval(pd.to_numeric(values, errors="coerce").dropna().to_numpy(float))
 
 
 def summarise(group: pd.DataFrame) -> dict[str, Any]:
-    complete = group[group["status"] == "complete"]
+    complete = group[group["status"] == COMPLETE]
     row: dict[str, Any] = {
         "runs": len(group),
         "complete": len(complete),
-        "incomplete": int((group["status"] == "incomplete").sum()),
+        "incomplete": int((group["status"] == INCOMPLETE).sum()),
         "failed": int((group["status"] == "failed").sum()),
     }
     for name in RATES:
         hits = int(complete[name].astype(bool).sum()) if name in complete else 0
-        low, high = wilson(hits, len(complete))
+        low, high = (float(v) for v in stats.wilson(hits, len(complete)))
         rate = hits / len(complete) if len(complete) else math.nan
         row.update({f"{name}_rate": rate, f"{name}_ci_low": low, f"{name}_ci_high": high})
     for name in NUMERIC:
@@ -236,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     except LogError as error:
         print(f"pipelines.aggregate: error: {error}", file=sys.stderr)
         return 1
-    bad = runs[runs["status"] != "complete"]
+    bad = runs[runs["status"] != COMPLETE]
     print(f"{len(runs)} runs: {len(runs) - len(bad)} complete, {len(summary)} settings")
     for _, row in bad.iterrows():
         print(f"  {row['status']}: {row['run']}: {row['reason']}")

@@ -22,8 +22,9 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
-from pipelines.files import write_atomically, write_json
 from pipelines.read import RunLog, each_run, read_run
+from troop.atomic import write_atomically, write_json
+from troop.log_contract import METRICS_FILE, VEHICLES_TABLE
 
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
@@ -169,9 +170,10 @@ def metrics(path: str | Path, rule: StuckRule = StuckRule()) -> dict[str, Any]:
     vehicles = vehicle_table(log, rule)
     summary = run_metrics(log, vehicles, rule)
     folder = log.path.parent
-    write_atomically(folder / "vehicles.parquet", lambda p: vehicles.to_parquet(p, index=False))
-    write_atomically(folder / "vehicles.csv", lambda p: vehicles.to_csv(p, index=False))
-    write_json(folder / "metrics.json", summary)
+    table = folder / VEHICLES_TABLE
+    write_atomically(table.with_suffix(".parquet"), lambda p: vehicles.to_parquet(p, index=False))
+    write_atomically(table.with_suffix(".csv"), lambda p: vehicles.to_csv(p, index=False))
+    write_json(folder / METRICS_FILE, summary)
     return summary
 
 

@@ -23,8 +23,20 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-POSES, COSTS, MAP = "/vehicles/poses", "/vehicles/costs", "/world/obstacle_map"
-TERMS = ("goal", "obstacle", "neighbour", "composite")
+from troop.log_contract import (
+    COMPLETE,
+    CONFIG,
+    COSTS,
+    INCOMPLETE,
+    LOG_FILE,
+    OBSTACLE_MAP,
+    POSES,
+    STATUS,
+    TERMS,
+    TIMING_FILE,
+    WORLD,
+)
+
 MAGIC = b"\x89MCAP0\r\n"
 
 
@@ -49,7 +61,7 @@ class RunLog:
 
     @property
     def complete(self) -> bool:
-        return self.status == "complete"
+        return self.status == COMPLETE
 
     @property
     def steps(self) -> int:
@@ -73,7 +85,7 @@ def read_run(path: str | Path) -> RunLog:
     """Load `path` (a run.mcap, or a run folder holding one). Raises LogError."""
     path = Path(path)
     if path.is_dir():
-        path = path / "run.mcap"
+        path = path / LOG_FILE
     if not path.is_file():
         raise LogError(f"{path}: no such file")
     check_ends(path)
@@ -112,10 +124,10 @@ def decode(path: Path, file: Any) -> RunLog:
         record.name: {key: json.loads(value) for key, value in record.metadata.items()}
         for record in reader.iter_metadata()
     }
-    if "troop.world" not in metadata:
-        raise LogError(f"{path}: not a troop run log (no troop.world metadata)")
+    if WORLD not in metadata:
+        raise LogError(f"{path}: not a troop run log (no {WORLD} metadata)")
     poses, costs, grid = [], [], None
-    for _, channel, _, message in reader.iter_decoded_messages(topics=[POSES, COSTS, MAP]):
+    for _, channel, _, message in reader.iter_decoded_messages(topics=[POSES, COSTS, OBSTACLE_MAP]):
         if channel.topic == POSES:
             poses.append(message)
         elif channel.topic == COSTS:
@@ -124,22 +136,22 @@ def decode(path: Path, file: Any) -> RunLog:
             grid = message
     if not poses:
         raise LogError(f"{path}: not a troop run log (no {POSES} messages)")
-    status = metadata.get("troop.status", {"status": "incomplete", "reason": "no troop.status"})
+    status = metadata.get(STATUS, {"status": INCOMPLETE, "reason": f"no {STATUS}"})
     positions, headings = pose_arrays(poses)
-    vehicles, terms, chosen = cost_arrays(costs, metadata["troop.world"])
+    vehicles, terms, chosen = cost_arrays(costs, metadata[WORLD])
     return RunLog(
         path=path,
         status=status["status"],
         reason=status.get("reason", ""),
-        world=metadata["troop.world"],
-        config=metadata.get("troop.config", {}),
+        world=metadata[WORLD],
+        config=metadata.get(CONFIG, {}),
         positions=positions,
         headings=headings,
         cost_vehicles=vehicles,
         costs=terms,
         chosen=chosen,
         obstacle_map=grid_array(grid),
-        timing=read_timing(path.parent / "timing.json"),
+        timing=read_timing(path.parent / TIMING_FILE),
     )
 
 

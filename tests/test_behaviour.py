@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
 from troop.behaviour import draw_perturbation, safe_distance_shift
+
 from troop.config import PerturbationConfig, PerturbationSide
 
 DRAWS = 4000

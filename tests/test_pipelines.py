@@ -14,16 +14,16 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 from mcap_protobuf.decoder import DecoderFactory
-
-from pipelines.aggregate import wilson
-from pipelines.metrics import StuckRule, metrics
-from pipelines.read import LogError, read_run
-from troop.config import ClampAt
 from troop.planner import CostTerms
 from troop.record.mcap_log import McapRecorder
 from troop.recorder import RunOutcome, StepRecord
 from troop.simulation import Scenario
 from troop.world import Obstacles, Workspace
+
+from pipelines.aggregate import wilson
+from pipelines.metrics import StuckRule, metrics
+from pipelines.read import LogError, read_run
+from troop.config import ClampAt
 
 N = 8
 CONFIG = {

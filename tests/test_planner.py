@@ -6,8 +6,6 @@ import math
 
 import numpy as np
 import pytest
-
-from troop.config import GoalCost, ObstacleCombine, PerturbationConfig, PlannerConfig
 from troop.planner import (
     CostTerms,
     contour_angles,
@@ -18,6 +16,8 @@ from troop.planner import (
     unit_vectors,
 )
 from troop.world import Obstacles
+
+from troop.config import GoalCost, ObstacleCombine, PerturbationConfig, PlannerConfig
 
 # --- contour ---------------------------------------------------------------------------------
 

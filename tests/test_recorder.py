@@ -1,9 +1,9 @@
 """The recorder helpers: whose cost vectors are recorded."""
 
 import numpy as np
+from troop.recorder import cost_vehicles
 
 from troop.config import CostsConfig, CostSelection
-from troop.recorder import cost_vehicles
 
 
 def test_all_first_and_listed_selections():

@@ -22,14 +22,14 @@ import pytest
 import rerun as rr
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
-
-from troop.config import Config, Viewer
 from troop.planner import CostTerms, contour_angles, unit_vectors
 from troop.record.rerun_log import RerunRecorder, viewer_executable
 from troop.recorder import Recorders, RunOutcome, StepRecord, TrajectoryRecorder, cost_vehicles
 from troop.scenario import build_scenario
 from troop.seeding import stream
 from troop.simulation import RunSummary, Scenario, simulate
+
+from troop.config import Config, Viewer
 
 RERUN = viewer_executable() or "rerun"
 

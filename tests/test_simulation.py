@@ -8,6 +8,11 @@ import math
 
 import numpy as np
 import pytest
+from troop.outcome import judge
+from troop.recorder import TrajectoryRecorder
+from troop.scenario import build_scenario
+from troop.seeding import stream
+from troop.simulation import simulate
 
 from troop.config import (
     BoxConfig,
@@ -19,11 +24,6 @@ from troop.config import (
     ScenarioConfig,
 )
 from troop.errors import ScenarioError
-from troop.outcome import judge
-from troop.recorder import TrajectoryRecorder
-from troop.scenario import build_scenario
-from troop.seeding import stream
-from troop.simulation import simulate
 
 PASSINO_OBSTACLES = [
     (20.0, 15.0),

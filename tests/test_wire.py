@@ -3,12 +3,12 @@
 import numpy as np
 from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 from google.protobuf.timestamp_pb2 import Timestamp
-
 from troop.planner import CostTerms
-from troop.record import wire
 from troop.record.cost_schema import CostVectors
 from troop.record.mcap_log import cost_bytes, pose_bytes
 from troop.recorder import StepRecord
+
+from troop.record import wire
 
 
 def test_varint_matches_the_protobuf_examples():

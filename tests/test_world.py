@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from troop.world import Obstacles, Workspace, core_distances, map_grid, obstacle_map
 
 from troop.config import ObstacleCombine
-from troop.world import Obstacles, Workspace, core_distances, map_grid, obstacle_map
 
 
 def obstacles(centres, weights, widths) -> Obstacles:

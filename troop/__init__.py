@@ -1,4 +1,6 @@
 """troop: the sampled-contour potential-field planner of Sanyal et al. (2012) for troops.
 
-The core (world, planner, behaviour, simulation) is plain numpy; `troop.run` is the Hydra app.
+Rooms: `core` (plain numpy), `config` (the schema), `record` (output formats), `app` (the Hydra
+command); `log_contract` and `atomic` are leaves that `pipelines` may use too. See
+docs/architecture.md.
 """

@@ -1,9 +1,13 @@
 # The paper's planner (Section 4): sum of Gaussians, Euclidean goal distance, one-sided perturbation.
+defaults:
+  - contour_schema       # typed by troop.config.schema.ContourPlannerConfig
+  - _self_
+
 n_directions: 72       # N contour points
 contour_radius: 1.0    # r
 w_obstacle: 1.0        # w1
 obstacle_combine: sum  # eq. (12)
-obstacle_cutoff: 4.0    # widths; a dropped obstacle is below c_i*exp(-16) on the contour
+obstacle_cutoff: 4.0   # widths; a dropped obstacle is below c_i*exp(-16) on the contour
 w_goal: 1.0            # w2
 goal_cost: distance
 w_neighbour: 1.0       # other vehicles as peaks at their predicted positions

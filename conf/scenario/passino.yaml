@@ -1,7 +1,9 @@
 # @package _global_
 # Passino's "Vehicle guidance for obstacle avoidance example" (version 1/25/01), exactly.
 defaults:
+  - /base/scenario@scenario
   - override /planner: passino
+  - _self_
 
 scenario:
   name: passino
@@ -10,12 +12,9 @@ scenario:
   goals: [[25.0, 25.0]]
   vehicle_goal: [0]
   step_range: [0.1, 0.1]     # lambda = 0.1
-  vehicle_radius: 0.25
   safe_distance: 0.0
   goal_tolerance: null       # no goal stop: always max_steps
-  core_radius: 1.0
   max_steps: 500
-  dt: 0.1
   clamp_at: start            # the position is clipped at the start of every step
   obstacles:
     count: 0

@@ -1,1 +1,3 @@
-"""Recorders: one module per output format, all fed through `troop.recorder.Recorder`."""
+"""Recorders: the interface (`recorder`) and one package per output format (`mcap`, `rerun`).
+
+Recorders import the core's types, never the app."""

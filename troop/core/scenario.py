@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 
-from troop.config import BoxConfig, LayoutConfig, ObstaclesConfig, ScenarioConfig
+from troop.config.schema import BoxConfig, LayoutConfig, ObstaclesConfig, ScenarioConfig
+from troop.core.seeding import stream
+from troop.core.state import Scenario
+from troop.core.world import Obstacles, Workspace, World
 from troop.errors import ScenarioError
-from troop.seeding import stream
-from troop.simulation import Scenario
-from troop.world import Obstacles, Workspace
 
 
 def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
@@ -20,6 +20,7 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
             config.layout, stream(seed, "layout")
         )
     else:
+        assert config.workspace is not None  # the config's rules require one without a layout
         workspace = box(config.workspace)
         starts = np.asarray(config.starts, dtype=float).reshape(-1, 2)
         goals = np.asarray(config.goals, dtype=float).reshape(-1, 2)
@@ -45,8 +46,7 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     steps = stream(seed, "speeds").uniform(low, high, size=len(starts))
     return Scenario(
         name=config.name,
-        workspace=workspace,
-        obstacles=obstacles,
+        world=World(workspace, obstacles),
         goals=goals,
         starts=starts,
         targets=targets,

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from troop.config import PerturbationConfig, PerturbationSide
+from troop.config.schema import PerturbationConfig, PerturbationSide
 
 
 def draw_perturbation(
@@ -29,10 +29,11 @@ def safe_distance_shift(
 ) -> np.ndarray:
     """Shift apart every pair closer than `safe_distance` (Step 10), all pairs at once.
 
-    A pair moves along the axis of its larger separation by the amount that makes the pair
-    exactly `safe_distance` apart, s = sqrt(safe^2 - minor^2) - major; each movable vehicle takes
-    half of s (all of it when the other one cannot move). Coincident vehicles separate along x,
-    the higher index toward +x.
+    Positions (m, D), movable (m,). A pair moves along the axis of its largest separation by the
+    amount that makes the pair exactly `safe_distance` apart, s = sqrt(safe^2 - minor^2) - major
+    (minor: the separation across that axis); each movable vehicle takes half of s (all of it
+    when the other one cannot move). Coincident vehicles separate along x, the higher index
+    toward +x.
     """
     if safe_distance <= 0.0 or len(positions) < 2:
         return positions
@@ -43,11 +44,13 @@ def safe_distance_shift(
         return positions
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
     i, j = pairs[:, 0], pairs[:, 1]
-    diff = positions[j] - positions[i]  # (K, 2) from i to j
-    axis = (np.abs(diff[:, 1]) > np.abs(diff[:, 0])).astype(np.intp)
+    diff = positions[j] - positions[i]  # (K, D) from i to j
+    axis = np.argmax(np.abs(diff), axis=1)  # ties go to the lowest axis (x)
     rows = np.arange(len(pairs))
     major = np.abs(diff[rows, axis])
-    minor = np.abs(diff[rows, 1 - axis])
+    others = np.abs(diff)
+    others[rows, axis] = 0.0
+    minor = np.hypot.reduce(others, axis=1)  # the separation across the axis
     close = np.hypot(major, minor) < safe_distance
     shift = np.sqrt(np.maximum(safe_distance**2 - minor**2, 0.0)) - major
     sign = np.where(diff[rows, axis] < 0.0, -1.0, 1.0)

@@ -7,12 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from troop.config import Config
-from troop.recorder import TrajectoryRecorder
-from troop.scenario import build_scenario
-from troop.seeding import stream
-from troop.simulation import Scenario, min_separation, simulate
-from troop.world import core_distances
+from troop.config.schema import Config
+from troop.core.loop import RunTally, min_separation, simulate
+from troop.core.planners import make_planner
+from troop.core.scenario import build_scenario
+from troop.core.seeding import stream
+from troop.core.state import Scenario
+from troop.core.world import core_distances
 
 
 @dataclass(frozen=True)
@@ -29,10 +30,11 @@ class Verdict:
 
 
 def judge(scenario: Scenario, positions: np.ndarray, arrival_step: np.ndarray) -> Verdict:
-    """(K+1, m, 2) positions of a run of `scenario` -> its Verdict."""
+    """(K+1, m, D) positions of a run of `scenario` -> its Verdict."""
     separation = np.array([min_separation(p) for p in positions])
-    if len(scenario.obstacles):
-        flat = core_distances(positions.reshape(-1, 2), scenario.obstacles)
+    obstacles = scenario.world.obstacles
+    if len(obstacles):
+        flat = core_distances(positions.reshape(-1, positions.shape[-1]), obstacles)
         clearance = flat.reshape(len(positions), -1).min(axis=1)
     else:
         clearance = np.full(len(positions), np.inf)
@@ -45,12 +47,21 @@ def judge(scenario: Scenario, positions: np.ndarray, arrival_step: np.ndarray) -
     )
 
 
+def trajectory(config: Config, seed: int) -> tuple[Scenario, np.ndarray, RunTally]:
+    """Run `config` for `seed` in memory: its scenario, (K+1, m, D) positions and tally."""
+    scenario = build_scenario(config.scenario, seed)
+    tally = RunTally()
+    poses = []
+    for record in simulate(scenario, make_planner(config.planner), stream(seed, "perturbation")):
+        tally.add(record)
+        poses.append(record.positions)
+    return scenario, np.stack(poses), tally
+
+
 def run_seeds(config: Config, seeds: Iterable[int]) -> list[Verdict]:
     """Run `config` for each seed in memory (no files) and judge every run."""
     verdicts = []
     for seed in seeds:
-        scenario = build_scenario(config.scenario, seed)
-        trajectory = TrajectoryRecorder()
-        summary = simulate(scenario, config.planner, stream(seed, "perturbation"), trajectory)
-        verdicts.append(judge(scenario, trajectory.positions, summary.arrival_step))
+        scenario, positions, tally = trajectory(config, seed)
+        verdicts.append(judge(scenario, positions, tally.arrival_step))
     return verdicts

@@ -1,4 +1,4 @@
-"""The sampled-contour planner (Section 4.1, Steps 1-5).
+"""The sampled-contour planner (Section 4.1, Steps 1-5): `planner=paper` and `planner=passino`.
 
 Each vehicle i scores N points x_im = p_i + r [cos theta_m, sin theta_m], theta_m = m 2 pi / N, with
   J_im = w1 M_p(x_im) + w2 g(x_im) + w3 sum_j exp(-||x_im - q_j||^2 / s^2)
@@ -8,28 +8,14 @@ Arrays: positions (m, 2), costs (m, N).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.spatial import cKDTree
 
-from troop.config import GoalCost, ObstacleCombine, PlannerConfig
-from troop.world import Obstacles, peaks_on_contour
-
-
-@dataclass(frozen=True)
-class CostTerms:
-    """The weighted terms of every vehicle's contour points, each (m, N)."""
-
-    goal: np.ndarray  # w2 * g
-    obstacle: np.ndarray  # w1 * M_p
-    neighbour: np.ndarray  # w3 * neighbour peaks
-    composite: np.ndarray  # their sum
-
-    @property
-    def chosen(self) -> np.ndarray:
-        """(m,) index of the cheapest contour point, ties to the lowest index (Step 5)."""
-        return np.argmin(self.composite, axis=1)
+from troop.config.schema import ContourPlannerConfig, GoalCost, ObstacleCombine
+from troop.core.geometry import unit_vectors
+from troop.core.peaks import peaks_on_contour
+from troop.core.planners.base import Contour, CostTerms, Plan
+from troop.core.world import Obstacles, obstacle_map
 
 
 def contour_angles(n_directions: int) -> np.ndarray:
@@ -37,13 +23,8 @@ def contour_angles(n_directions: int) -> np.ndarray:
     return np.arange(n_directions) * (2.0 * np.pi / n_directions)
 
 
-def unit_vectors(angles: np.ndarray) -> np.ndarray:
-    """(...,) angles -> (..., 2) unit vectors."""
-    return np.stack([np.cos(angles), np.sin(angles)], axis=-1)
-
-
 def sample_contour(positions: np.ndarray, directions: np.ndarray, radius: float) -> np.ndarray:
-    """(m, 2) positions, (N, 2) unit directions -> (m, N, 2) contour points."""
+    """(m, D) positions, (N, D) unit directions -> (m, N, D) contour points."""
     return positions[:, None, :] + radius * directions[None, :, :]
 
 
@@ -61,9 +42,10 @@ def goal_cost(
     coefficients (w^2 under the root for the distance), so there is no pass to apply it.
     """
     d = positions - targets
-    affine = np.empty((len(d), 3))  # squared = [2r dx, 2r dy, |d|^2 + r^2] @ [u_x; u_y; 1]
-    affine[:, 0:2] = 2.0 * radius * d
-    affine[:, 2] = np.einsum("ij,ij->i", d, d) + radius**2
+    dims = d.shape[1]
+    affine = np.empty((len(d), dims + 1))  # squared = [2r d..., |d|^2 + r^2] @ [u; 1]
+    affine[:, :dims] = 2.0 * radius * d
+    affine[:, dims] = np.einsum("ij,ij->i", d, d) + radius**2
     affine *= weight if kind is GoalCost.squared else weight**2
     cost = affine @ np.vstack([directions.T, np.ones(len(directions))])
     np.maximum(cost, 0.0, out=cost)
@@ -159,7 +141,7 @@ def contour_costs(
     predicted: np.ndarray,
     targets: np.ndarray,
     obstacles: Obstacles,
-    planner: PlannerConfig,
+    planner: ContourPlannerConfig,
 ) -> CostTerms:
     """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
     directions = unit_vectors(contour_angles(planner.n_directions))
@@ -186,3 +168,26 @@ def contour_costs(
     composite = goal + obstacle
     composite += neighbour
     return CostTerms(goal, obstacle, neighbour, composite)
+
+
+class ContourPlanner:
+    """Steps 1-5 for the whole troop: score the contour, head for its cheapest point."""
+
+    def __init__(self, config: ContourPlannerConfig) -> None:
+        self.config = config
+        self.contour = Contour(contour_angles(config.n_directions), config.contour_radius)
+        self.perturbation = config.perturbation
+
+    def plan(
+        self,
+        positions: np.ndarray,
+        predicted: np.ndarray,
+        targets: np.ndarray,
+        obstacles: Obstacles,
+    ) -> Plan:
+        costs = contour_costs(positions, predicted, targets, obstacles, self.config)
+        return Plan(self.contour.angles[costs.chosen], costs)
+
+    def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:
+        """M_p (eq. 12, or Passino's max) unweighted, at (..., D) points."""
+        return obstacle_map(points, obstacles, self.config.obstacle_combine)

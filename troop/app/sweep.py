@@ -12,7 +12,6 @@ import fcntl
 import hashlib
 import json
 import re
-import signal
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -24,15 +23,13 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from pipelines.files import write_json
+from troop.app import signals
+from troop.atomic import write_json
+from troop.log_contract import DONE_FILE as DONE
+from troop.log_contract import FAILED_FILE as FAILED
+from troop.log_contract import LOG_FILE, RECORDING_FILE, RUN_OUTPUTS
 
-DONE, FAILED, SWEEP = "run.json", "failed.json", "sweep.json"
-OUTPUTS = ("run.mcap", "run.rrd", "timing.json", "metrics.json", "vehicles.parquet", "vehicles.csv")
-
-
-def digest(resolved: dict[str, Any]) -> str:
-    """sha256 of a resolved config (without Hydra's section)."""
-    return hashlib.sha256(json.dumps(resolved, sort_keys=True).encode()).hexdigest()
+SWEEP = "sweep.json"
 
 
 def sweep_name() -> str:
@@ -65,7 +62,7 @@ def job_state(folder: Path, config_digest: str) -> str:
             return "complete"
         if recorded.get("config_digest") not in (None, config_digest):
             return "other"
-    leftovers = [name for name in (*OUTPUTS, FAILED) if (folder / name).exists()]
+    leftovers = [name for name in (*RUN_OUTPUTS, FAILED) if (folder / name).exists()]
     return "incomplete" if leftovers else "new"
 
 
@@ -87,7 +84,7 @@ def job_lock(folder: Path) -> Iterator[bool]:
 
 def clear_outputs(folder: Path) -> None:
     """Remove an incomplete or failed job's outputs before it is redone."""
-    for name in (*OUTPUTS, FAILED, DONE):
+    for name in (*RUN_OUTPUTS, FAILED, DONE):
         (folder / name).unlink(missing_ok=True)
 
 
@@ -118,7 +115,7 @@ class SweepCallbacks(Callback):
 
     def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
         folder = Path(config.hydra.run.dir)
-        used = [name for name in ("run.mcap", "run.rrd") if (folder / name).exists()]
+        used = [name for name in (LOG_FILE, RECORDING_FILE) if (folder / name).exists()]
         if used:
             print(
                 f"troop: error: run folder {folder} already holds {used[0]}; "
@@ -134,7 +131,7 @@ class SweepCallbacks(Callback):
         jobs = count_jobs(overrides)
         write_json(folder / SWEEP, {"argv": sys.argv, "overrides": overrides, "jobs": jobs})
         SweepCallbacks.sweep_dir = folder
-        signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C ends the sweep cleanly
+        signals.started()  # Ctrl-C ends the sweep cleanly
         print(f"sweep {folder}: {jobs} jobs", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:

@@ -1,4 +1,7 @@
-"""Writing results so that a reader never sees half a file."""
+"""Writing result files so that a reader never sees half a file.
+
+A leaf (standard library only): the app and the pipelines both write through it.
+"""
 
 from __future__ import annotations
 

@@ -1,20 +1,31 @@
-"""A terminal line that follows the run: step, arrivals (only when stderr is a terminal)."""
+"""A terminal line that follows the run: step, arrivals (only when stderr is a terminal).
+
+It is fed like a recorder, and writes no file.
+"""
 
 from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 from typing import TextIO
 
-from troop.recorder import RunOutcome, StepRecord
+from troop.core.state import StepRecord
+from troop.record.recorder import RunHeader, RunOutcome
 
 
 class ProgressLine:
     """Rewrites one line on `stream` at most every `interval` seconds; ends it at close."""
 
-    def __init__(self, max_steps: int, stream: TextIO = sys.stderr, interval: float = 0.2) -> None:
-        self.max_steps, self.stream, self.interval = max_steps, stream, interval
+    path: Path | None = None
+
+    def __init__(self, stream: TextIO = sys.stderr, interval: float = 0.2) -> None:
+        self.stream, self.interval = stream, interval
         self.shown = 0.0
+        self.max_steps = 0
+
+    def start(self, header: RunHeader) -> None:
+        self.max_steps = header.scenario.max_steps
 
     def record(self, step: StepRecord) -> None:
         now = time.monotonic()

@@ -1,32 +1,38 @@
 """`troop.CostVectors`: the per-step cost vectors of every vehicle, as a protobuf message.
 
-Built from a descriptor in code (no protoc step). `chosen` is fixed32 so that every entry has the
-same size and a step's entries can be encoded as one block (`troop.record.wire`). Flat repeated
-fields keep it plottable in Foxglove, e.g. `/vehicles/costs.vehicles[0].composite[5]`.
+Built from a descriptor in code (no protoc step), with the names and field numbers of the log
+contract. `chosen` is fixed32 so that every entry has the same size and a step's entries can be
+encoded as one block (`troop.record.mcap.wire`). Flat repeated fields keep it plottable in
+Foxglove, e.g. `/vehicles/costs.vehicles[0].composite[5]`.
 """
 
 from __future__ import annotations
 
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2
 
+from troop.log_contract import COST_FIELDS, COST_MESSAGE, TERMS, VEHICLE_COSTS
+
 FILE_NAME = "troop/CostVectors.proto"
 _F = descriptor_pb2.FieldDescriptorProto
+_FIELD_TYPES = {"chosen": _F.TYPE_FIXED32, "arrived": _F.TYPE_BOOL, "vehicle": _F.TYPE_FIXED32}
 
 
 def _file_descriptor() -> descriptor_pb2.FileDescriptorProto:
+    package, _, vehicle_name = VEHICLE_COSTS.partition(".")
     proto = descriptor_pb2.FileDescriptorProto(
         name=FILE_NAME,
-        package="troop",
+        package=package,
         syntax="proto3",
         dependency=[timestamp_pb2.DESCRIPTOR.name],
     )
-    vehicle = proto.message_type.add(name="VehicleCosts")
-    for number, name in enumerate(("goal", "obstacle", "neighbour", "composite"), start=1):
+    vehicle = proto.message_type.add(name=vehicle_name)
+    for number, name in enumerate(TERMS, start=1):
         vehicle.field.add(name=name, number=number, type=_F.TYPE_FLOAT, label=_F.LABEL_REPEATED)
-    vehicle.field.add(name="chosen", number=5, type=_F.TYPE_FIXED32, label=_F.LABEL_OPTIONAL)
-    vehicle.field.add(name="arrived", number=6, type=_F.TYPE_BOOL, label=_F.LABEL_OPTIONAL)
-    vehicle.field.add(name="vehicle", number=7, type=_F.TYPE_FIXED32, label=_F.LABEL_OPTIONAL)
-    costs = proto.message_type.add(name="CostVectors")
+    for name, number in COST_FIELDS.items():
+        vehicle.field.add(
+            name=name, number=number, type=_FIELD_TYPES[name], label=_F.LABEL_OPTIONAL
+        )
+    costs = proto.message_type.add(name=COST_MESSAGE.partition(".")[2])
     costs.field.add(
         name="timestamp",
         number=1,
@@ -39,7 +45,7 @@ def _file_descriptor() -> descriptor_pb2.FileDescriptorProto:
         name="vehicles",
         number=3,
         type=_F.TYPE_MESSAGE,
-        type_name=".troop.VehicleCosts",
+        type_name=f".{VEHICLE_COSTS}",
         label=_F.LABEL_REPEATED,
     )
     return proto
@@ -48,10 +54,10 @@ def _file_descriptor() -> descriptor_pb2.FileDescriptorProto:
 def _message_class() -> type:
     pool = descriptor_pool.Default()
     try:
-        descriptor = pool.FindMessageTypeByName("troop.CostVectors")
+        descriptor = pool.FindMessageTypeByName(COST_MESSAGE)
     except KeyError:
         pool.Add(_file_descriptor())
-        descriptor = pool.FindMessageTypeByName("troop.CostVectors")
+        descriptor = pool.FindMessageTypeByName(COST_MESSAGE)
     return message_factory.GetMessageClass(descriptor)
 
 

@@ -1,0 +1,155 @@
+"""Drawing shared by the figures: the map backdrop, obstacles, goals, vehicles, legends.
+
+matplotlib's object API (`Figure`, no pyplot): no display, no global state.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.legend import Legend
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
+from matplotlib.patheffects import withStroke
+
+from pipelines.read import RunLog
+from troop.atomic import write_atomically
+from troop.log_contract import group_colour as group_rgb
+
+DPI = 150
+MAP_SIZE = (7.0, 6.4)  # inches
+TRACE_SIZE = (8.0, 4.5)
+XY = ("x$_1$ (distance units)", "x$_2$ (distance units)")
+ITERATION = "iteration k (steps)"
+LINESTYLES = ("-", "--", ":", "-.")
+
+
+def group_colour(group: int) -> tuple[float, float, float, float]:
+    """RGBA of a group: the log contract's palette (matplotlib's tab10), as in the recordings."""
+    r, g, b = (channel / 255 for channel in group_rgb(group))
+    return (r, g, b, 1.0)
+
+
+def groups(log: RunLog) -> list[tuple[int, np.ndarray]]:
+    """[(group, indices of its vehicles)] in group order."""
+    group = np.asarray(log.world["vehicle_group"])
+    return [(int(g), np.flatnonzero(group == g)) for g in np.unique(group)]
+
+
+def new_figure(size: tuple[float, float] = MAP_SIZE) -> Figure:
+    return Figure(figsize=size, layout="constrained")
+
+
+def map_axes(
+    fig: Figure, log: RunLog, field: np.ndarray, label: str, cmap: str, title: str
+) -> Axes:
+    """The map background: `field` (rows, cols; row 0 at the lowest y) over the workspace, with its
+    colour bar; equal aspect, y up."""
+    ax = fig.add_subplot()
+    (x0, y0), (x1, y1) = log.world["workspace"]
+    if field.size:
+        image = ax.imshow(field, origin="lower", extent=(x0, x1, y0, y1), cmap=cmap)
+        fig.colorbar(image, ax=ax, label=label, shrink=0.9)
+    ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel=XY[0], ylabel=XY[1], title=title)
+    return ax
+
+
+def grey_map_axes(fig: Figure, log: RunLog, title: str) -> Axes:
+    """The obstacle map in grey: the backdrop of the figures that draw vehicles over it."""
+    return map_axes(fig, log, log.obstacle_map, "M$_p$ (cost)", "Greys", title)
+
+
+def draw_obstacles(ax: Axes, log: RunLog, ink: str) -> None:
+    """Obstacle centres (white + edged in black, seen on any background) and cores (dashed
+    circles of radius core_radius v_i, in `ink`)."""
+    centres = log.world_array("obstacle_centres").reshape(-1, 2)
+    core = log.world["core_radius"]
+    widths = log.world_array("obstacle_widths")
+    for i, (centre, width) in enumerate(zip(centres, widths, strict=True)):
+        label = f"core ({core:g} v$_i$)" if i == 0 else None
+        ax.add_patch(Circle(centre, core * width, fill=False, ec=ink, ls="--", lw=0.9, label=label))
+    ax.plot(
+        *centres.T,
+        "+",
+        color="white",
+        markersize=9,
+        markeredgewidth=1.5,
+        linestyle="none",
+        path_effects=[withStroke(linewidth=3, foreground="black")],
+        label="obstacle centre",
+    )
+
+
+def draw_goals(ax: Axes, log: RunLog) -> None:
+    """Goals as stars in the colour of the group heading there, with the tolerance circle; each
+    vehicle's own target as a dot where targets are not the goal points themselves."""
+    goals = log.world_array("goals").reshape(-1, 2)
+    vehicle_goal = np.asarray(log.world["vehicle_goal"])
+    group = np.asarray(log.world["vehicle_group"])
+    tolerance = log.world["goal_tolerance"]
+    targets = log.targets
+    if not np.allclose(targets, goals[vehicle_goal]):
+        for g, members in groups(log):
+            ax.plot(*targets[members].T, ".", color=group_colour(g), markersize=2, ls="none")
+        legend_entry(ax, "own target", marker=".", color="grey")
+    for g, point in enumerate(goals):
+        heading = group[vehicle_goal == g]
+        colour = group_colour(heading[0]) if len(heading) else "grey"
+        ax.plot(*point, "*", color=colour, markersize=16, markeredgecolor="black")
+        if tolerance is not None:
+            ax.add_patch(Circle(point, tolerance, fill=False, edgecolor=colour, linewidth=1.2))
+    legend_entry(ax, "goal", marker="*", color="white", markeredgecolor="black", markersize=14)
+
+
+def draw_vehicles(
+    ax: Axes, log: RunLog, k: int, label: bool, size: float = 1.0, **style: Any
+) -> None:
+    """The vehicles at pose k, one colour per group (markers `size` times the default, smaller
+    the more vehicles there are); labelled by group if `label`."""
+    m = log.n_vehicles
+    for g, members in groups(log):
+        ax.plot(
+            *log.positions[k, members].T,
+            linestyle="none",
+            color=group_colour(g),
+            markersize=size * (8 if m <= 20 else max(1.5, 8 * np.sqrt(20 / m))),
+            label=f"group {g} ({len(members)})" if label else None,
+            **style,
+        )
+
+
+def legend_entry(ax: Axes, label: str, **style: Any) -> None:
+    """A legend entry without data, for marks whose colour is per group on the map."""
+    ax.plot([], [], linestyle="none", label=label, **style)
+
+
+def add_legend(fig: Figure, ax: Axes, facecolor: str = "white") -> None:
+    """The legend of `ax` below it."""
+    handles, labels = ax.get_legend_handles_labels()
+    ncols = min(len(labels), 4)
+    legend = fig.legend(
+        handles, labels, loc="outside lower center", ncols=ncols, facecolor=facecolor
+    )
+    emphasise(legend)
+
+
+def emphasise(legend: Legend) -> None:
+    """Draw a legend's faint and thin artists opaque and visible."""
+    for handle in legend.legend_handles:
+        handle.set_alpha(1.0)
+        if isinstance(handle, Line2D):
+            handle.set_linewidth(max(handle.get_linewidth(), 1.5))
+            handle.set_markersize(max(handle.get_markersize(), 6))
+
+
+def no_data(ax: Axes, text: str) -> None:
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center")
+
+
+def save(fig: Figure, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_atomically(path, lambda partial_path: fig.savefig(partial_path, format="png", dpi=DPI))

@@ -1,0 +1,61 @@
+"""One job of a sweep: skip it when complete, redo it when not, record a failure and go on.
+
+A job that raised would stop Hydra from calling on_multirun_end: failures are caught here,
+written to failed.json and listed by the aggregate stage instead. The job's lines go to its
+run.log; a terminal also gets one progress line per job, failures always reach stderr.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+from troop.app.configs import digest, resolved_config
+from troop.app.report import describe_line
+from troop.app.session import run
+from troop.app.sweep import FAILED, clear_outputs, job_lock, job_state, progress
+from troop.atomic import write_json
+from troop.errors import UserError
+
+job_log = logging.getLogger("troop.job")
+
+
+def run_job(cfg: DictConfig, out_dir: Path) -> None:
+    """Run one sweep job in `out_dir`, unless another process holds it."""
+    job = HydraConfig.get().job.override_dirname or "defaults"
+    with job_lock(out_dir) as locked:
+        if not locked:  # the same job is running in another process: leave its folder be
+            outcome = "skipped: running in another process"
+        else:
+            outcome = job_outcome(cfg, out_dir, job)
+    job_log.info(outcome)  # a failure's reason is in failed.json and on stderr
+    if sys.stdout.isatty():
+        print(f"{progress(out_dir.parent)}  ({job}: {outcome})", flush=True)
+
+
+def job_outcome(cfg: DictConfig, out_dir: Path, job: str) -> str:
+    state = job_state(out_dir, digest(resolved_config(cfg)))
+    if state == "complete":
+        (out_dir / FAILED).unlink(missing_ok=True)  # left by an earlier attempt, now stale
+        return "skipped: complete with the same config"
+    if state == "other":
+        return job_failed(out_dir, job, f"{out_dir} holds a run of another config")
+    if state == "incomplete":
+        job_log.info("redoing an incomplete run")
+        clear_outputs(out_dir)
+    try:
+        return describe_line(run(cfg, out_dir, quiet=True))
+    except Exception as error:
+        reason = str(error) if isinstance(error, UserError) else repr(error)
+        return job_failed(out_dir, job, reason)
+
+
+def job_failed(out_dir: Path, job: str, reason: str) -> str:
+    """Record a sweep job's failure (failed.json) and say so on stderr."""
+    write_json(out_dir / FAILED, {"error": reason})
+    print(f"troop: job {job} failed: {reason}", file=sys.stderr, flush=True)
+    return "failed"

@@ -1,0 +1,52 @@
+"""A run's recorders from start to close: whatever happens, every recorder that started is
+closed, the log (`run.mcap`, the source of truth) last, and marked complete or incomplete."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from contextlib import ExitStack
+
+from troop.app.signals import interrupts_held
+from troop.core.loop import RunTally
+from troop.core.state import StepRecord
+from troop.log_contract import ALL_ARRIVED, MAX_STEPS
+from troop.record.recorder import Recorder, RunHeader, RunOutcome
+
+
+def record_run(
+    steps: Iterable[StepRecord],
+    header: RunHeader,
+    recorders: Sequence[Recorder],
+    log: Recorder | None = None,
+) -> tuple[RunTally, RunOutcome]:
+    """Start `recorders` in order, then `log`; feed them every step; close them all.
+
+    Closing goes through exit stacks: `log` is closed after every other recorder, also when
+    one of them (or the run) raised. An exception or Ctrl-C closes everything as incomplete and
+    is raised again. Starting, each step's writes and closing hold Ctrl-C until they are done.
+    """
+    tally = RunTally()
+    outcome = [RunOutcome(complete=False, steps=0, reason="not started")]
+    started = [*recorders, *([log] if log is not None else [])]
+
+    def close(recorder: Recorder) -> None:
+        with interrupts_held():
+            recorder.close(outcome[0])
+
+    with ExitStack() as last, ExitStack() as first:
+        try:
+            with interrupts_held():  # a Ctrl-C now arrives once all are open, and closes them
+                for recorder in started:
+                    recorder.start(header)
+                    (last if recorder is log else first).callback(close, recorder)
+            for step in steps:
+                with interrupts_held():
+                    for recorder in started:
+                        recorder.record(step)
+                tally.add(step)
+        except BaseException as error:
+            outcome[0] = RunOutcome(complete=False, steps=tally.steps, reason=type(error).__name__)
+            raise
+        reason = ALL_ARRIVED if tally.all_arrived else MAX_STEPS
+        outcome[0] = RunOutcome(complete=True, steps=tally.steps, reason=reason)
+    return tally, outcome[0]

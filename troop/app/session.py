@@ -1,0 +1,68 @@
+"""One run, from the composed config to a complete run folder.
+
+    config -> scenario and planner -> header -> recorders -> the loop -> timing, metrics, run.json
+
+`run.json` (the config's digest and the outputs) is written last: it marks the folder complete.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from troop.app.configs import digest, load_config, recording_id, resolved_config
+from troop.app.lifecycle import record_run
+from troop.app.progress import ProgressLine
+from troop.app.recorders import (
+    claimed_outputs,
+    make_header,
+    mcap_recorder,
+    rerun_recorder,
+    wanted_files,
+)
+from troop.app.report import describe, write_timing
+from troop.atomic import write_json
+from troop.core.loop import RunTally, simulate
+from troop.core.planners import make_planner
+from troop.core.scenario import build_scenario
+from troop.core.seeding import stream
+from troop.log_contract import DONE_FILE, METRICS_FILE, RUN_OUTPUTS, TIMING_FILE
+
+log = logging.getLogger("troop")
+
+
+def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
+    """Run the composed config `cfg` (without Hydra's own section), writing into `out_dir`."""
+    started = time.perf_counter()
+    config = load_config(cfg)
+    scenario = build_scenario(config.scenario, config.seed)
+    planner = make_planner(config.planner)
+    resolved = resolved_config(cfg)
+    rid = recording_id(scenario.name, config.seed, resolved)
+    header = make_header(config, scenario, planner, resolved, rid)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    record = config.record
+    with claimed_outputs(out_dir, wanted_files(record)):
+        recorders = rerun_recorder(record, out_dir)
+        if not quiet and sys.stderr.isatty():
+            recorders.append(ProgressLine())
+        steps = simulate(scenario, planner, stream(config.seed, "perturbation"))
+        tally, outcome = record_run(steps, header, recorders, mcap_recorder(record, out_dir))
+    write_timing(out_dir / TIMING_FILE, tally)
+    if not quiet:
+        log.info(describe(tally, outcome))
+    if record.mcap and record.metrics:
+        from pipelines.metrics import metrics  # pandas loads only when there is a log to read
+
+        metrics(out_dir)  # the pipelines' first stage, from the log just written
+        if not quiet:
+            log.info(f"metrics: {out_dir / METRICS_FILE}, {out_dir / 'vehicles.parquet'}")
+    wall = time.perf_counter() - started
+    outputs = sorted(p.name for p in out_dir.iterdir() if p.name in RUN_OUTPUTS)
+    done = {"config_digest": digest(resolved), "outputs": outputs, "wall_seconds": wall}
+    write_json(out_dir / DONE_FILE, done)
+    return tally

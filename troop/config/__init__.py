@@ -1,0 +1,1 @@
+"""The config schema (dataclasses, enums and value rules); the values live in `conf/`."""

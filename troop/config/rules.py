@@ -1,0 +1,116 @@
+"""Value rules for the config schema, and the walk that applies them after composition.
+
+Types are OmegaConf's job (checked at composition); ranges, shapes and geometry are ours. A
+dataclass field states its rules in its metadata (`field(metadata=rules(at_least(3)))`); a
+dataclass with rules across its fields has a `check(key)` method. `validate` walks a config in
+field order and raises `ConfigError` naming the first key whose value is not allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from troop.errors import ConfigError
+
+Rule = Callable[[Any, str], None]  # (value, its full key) -> None, or raise ConfigError
+
+
+def rules(*checks: Rule) -> dict[str, tuple[Rule, ...]]:
+    """Field metadata carrying `checks`, applied by `validate` to the field's value."""
+    return {"rules": checks}
+
+
+def validate(config: Any, key: str = "") -> None:
+    """Apply every field's rules, then the dataclass's own `check`, depth first in field order."""
+    for spec in dataclasses.fields(config):
+        value = getattr(config, spec.name)
+        path = f"{key}.{spec.name}" if key else spec.name
+        for rule in spec.metadata.get("rules", ()):
+            rule(value, path)
+        if dataclasses.is_dataclass(value):
+            validate(value, path)
+        elif isinstance(value, list):
+            for i, item in enumerate(value):
+                if dataclasses.is_dataclass(item):
+                    validate(item, f"{path}[{i}]")
+    check = getattr(config, "check", None)
+    if check is not None:
+        check(key)
+
+
+def at_least(low: float) -> Rule:
+    def rule(value: float, key: str) -> None:
+        if not (value >= low and math.isfinite(value)):
+            raise ConfigError(key, f"a finite number >= {low}", value)
+
+    return rule
+
+
+def at_most(high: float) -> Rule:
+    def rule(value: float, key: str) -> None:
+        if not value <= high:
+            raise ConfigError(key, f"<= {high}", value)
+
+    return rule
+
+
+def positive(value: float, key: str) -> None:
+    if not (value > 0 and math.isfinite(value)):
+        raise ConfigError(key, "a finite number > 0", value)
+
+
+def optional(rule: Rule) -> Rule:
+    """`rule`, unless the value is None (null)."""
+
+    def check(value: Any, key: str) -> None:
+        if value is not None:
+            rule(value, key)
+
+    return check
+
+
+def each(rule: Rule) -> Rule:
+    """`rule` on every item of a list, keyed `key[i]`."""
+
+    def check(values: Sequence[Any], key: str) -> None:
+        for i, value in enumerate(values):
+            rule(value, f"{key}[{i}]")
+
+    return check
+
+
+def ordered_range(low: float = 0.0, positive_high: bool = False) -> Rule:
+    """[lo, hi] with low <= lo <= hi, finite (and hi > 0 with `positive_high`)."""
+
+    def rule(values: Sequence[float], key: str) -> None:
+        finite = all(math.isfinite(v) for v in values)
+        if len(values) != 2 or not finite or not low <= values[0] <= values[1]:
+            raise ConfigError(key, f"[lo, hi] with {low} <= lo <= hi", list(values))
+        if positive_high:
+            positive(values[1], f"{key}[1]")
+
+    return rule
+
+
+def positive_low(values: Sequence[float], key: str) -> None:
+    """[lo, hi] ordered with lo > 0."""
+    ordered_range()(values, key)
+    positive(values[0], f"{key}[0]")
+
+
+def point(values: Sequence[float], key: str) -> None:
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+    if len(values) != 2 or not numbers or not all(math.isfinite(v) for v in values):
+        raise ConfigError(key, "a point [x, y] of two finite numbers", list(values))
+
+
+def check_vehicle_indices(listed: Sequence[int], n_vehicles: int) -> None:
+    """Listed cost vehicles must exist (known only once the scenario is built)."""
+    for i, vehicle in enumerate(listed):
+        if vehicle >= n_vehicles:
+            raise ConfigError(
+                f"record.costs.listed[{i}]", f"a vehicle index below {n_vehicles}", vehicle
+            )

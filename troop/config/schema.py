@@ -1,0 +1,216 @@
+"""Typed configuration: the schema every Hydra config and override is checked against.
+
+Plain dataclasses (no Hydra import here); `troop.app.configs` registers them in Hydra's
+ConfigStore. The values live once, in the YAML files of `conf/`; the dataclasses hold the types,
+a comment per key, and the rules on values (`troop.config.rules`), checked after composition.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+from troop.config.rules import (
+    at_least,
+    at_most,
+    each,
+    optional,
+    ordered_range,
+    point,
+    positive,
+    positive_low,
+    rules,
+)
+from troop.errors import ConfigError
+
+
+class ObstacleCombine(Enum):
+    sum = "sum"  # eq. (12): sum of the Gaussian peaks (the paper)
+    max = "max"  # the largest peak (Passino)
+
+
+class GoalCost(Enum):
+    distance = "distance"  # Euclidean distance to the goal (the paper)
+    squared = "squared"  # squared distance (Passino)
+
+
+class PerturbationSide(Enum):
+    one_sided = "one_sided"  # dl = f*lambda*U, dtheta = 2*pi*U (the paper's pseudo-code)
+    symmetric = "symmetric"  # dl = f*lambda*(2U-1), dtheta = 2*pi*(2U-1) (Passino)
+
+
+class ClampAt(Enum):
+    start = "start"  # clip the position into the workspace before planning (Passino)
+    end = "end"  # clip after motion, perturbation and the safe-distance shift
+
+
+@dataclass
+class PerturbationConfig:
+    enabled: bool  # the artificial perturbation of Steps 13-14
+    fraction: float = field(metadata=rules(at_least(0.0)))  # largest length, x the vehicle's step
+    side: PerturbationSide
+
+
+@dataclass
+class PlannerConfig:
+    """What every planner has: the `planner` group's options each extend it with their own keys
+    (and `troop.core.planners` maps each schema to its implementation)."""
+
+
+@dataclass
+class ContourPlannerConfig(PlannerConfig):
+    """The sampled-contour planner of Sanyal et al. (2012) (Section 4.1) and Passino."""
+
+    n_directions: int = field(metadata=rules(at_least(3)))  # N: points, theta_m = m*2*pi/N
+    contour_radius: float = field(metadata=rules(positive))  # r: radius of the sampled contour
+    w_obstacle: float = field(metadata=rules(at_least(0.0)))  # w1
+    obstacle_combine: ObstacleCombine  # sum (eq. 12) or max (Passino) of the peaks
+    obstacle_cutoff: float | None = field(metadata=rules(optional(positive)))  # drop obstacles
+    # farther than r + this many v_i (null: never)
+    w_goal: float = field(metadata=rules(at_least(0.0)))  # w2
+    goal_cost: GoalCost
+    w_neighbour: float = field(metadata=rules(at_least(0.0)))  # other vehicles' peaks (0: off)
+    neighbour_width: float = field(metadata=rules(positive))  # width of a neighbour's peak
+    neighbour_cutoff: float = field(metadata=rules(positive))  # peaks beyond this many widths
+    # are dropped (< exp(-cutoff^2))
+    perturbation: PerturbationConfig
+
+
+@dataclass
+class BoxConfig:
+    lower: list[float] = field(metadata=rules(point))  # [xmin, ymin]
+    upper: list[float] = field(metadata=rules(point))  # [xmax, ymax]
+
+    def check(self, key: str) -> None:
+        if not all(lo < hi for lo, hi in zip(self.lower, self.upper, strict=True)):
+            raise ConfigError(f"{key}.upper", f"above {key}.lower={list(self.lower)}", self.upper)
+
+
+@dataclass
+class ObstacleSpec:
+    centre: list[float] = field(metadata=rules(point))  # x_s^i
+    weight: float = field(metadata=rules(positive))  # c_i
+    width: float = field(metadata=rules(positive))  # v_i
+
+
+@dataclass
+class ObstaclesConfig:
+    count: int = field(metadata=rules(at_least(0)))  # random obstacles (besides `fixed`)
+    weight_range: list[float] = field(metadata=rules(positive_low))  # c_i ~ U[lo, hi]
+    width_range: list[float] = field(metadata=rules(positive_low))  # v_i ~ U[lo, hi]
+    gap: float = field(metadata=rules(at_least(0.0)))  # centres >= v_i + v_j + gap apart
+    clearance: float = field(metadata=rules(at_least(0.0)))  # starts/goals >= core + this
+    region: BoxConfig | None  # where random centres may fall (null: the workspace)
+    fixed: list[ObstacleSpec]  # hand-placed obstacles
+    max_tries: int = field(metadata=rules(at_least(1)))  # placement draws before giving up
+
+
+@dataclass
+class LayoutConfig:
+    """Starts and goals generated from the seed (for large troops)."""
+
+    n_vehicles: int = field(metadata=rules(at_least(0)))  # 0: starts and goals are listed
+    n_groups: int  # goal areas along the top edge; vehicle i belongs to group i % n_groups
+    spacing: float  # distance between neighbouring start slots and goal slots
+
+    def check(self, key: str) -> None:
+        if self.n_vehicles == 0:
+            return
+        at_least(1)(self.n_groups, f"{key}.n_groups")
+        if self.n_groups > self.n_vehicles:
+            raise ConfigError(f"{key}.n_groups", f"<= n_vehicles={self.n_vehicles}", self.n_groups)
+        positive(self.spacing, f"{key}.spacing")
+
+
+@dataclass
+class ScenarioConfig:
+    name: str
+    workspace: BoxConfig | None  # null only with a generated layout (sized to fit)
+    # Points are list[list[Any]]: OmegaConf 2.3 refuses whole numbers when merging into
+    # list[list[float]]; the rules check that each point is two numbers.
+    starts: list[list[Any]] = field(metadata=rules(each(point)))  # [[x, y], ...] per vehicle
+    goals: list[list[Any]] = field(metadata=rules(each(point)))  # [[x, y], ...] per goal
+    vehicle_goal: list[int]  # goal index of each vehicle
+    layout: LayoutConfig  # n_vehicles > 0: generate starts and goals instead
+    step_range: list[float] = field(metadata=rules(ordered_range(positive_high=True)))
+    # lambda_i ~ U[lo, hi]
+    vehicle_radius: float = field(metadata=rules(at_least(0.0)))  # two touch below 2 radii
+    safe_distance: float = field(metadata=rules(at_least(0.0)))  # Step 10: closer pairs shift
+    goal_tolerance: float | None = field(metadata=rules(optional(positive)))  # arrived within
+    # this distance (null: never stop)
+    core_radius: float = field(metadata=rules(at_least(0.0)))  # core: distance < this * v_i
+    max_steps: int = field(metadata=rules(at_least(1)))
+    dt: float = field(metadata=rules(positive))  # sample time T: log time of step k is k*dt
+    clamp_at: ClampAt
+    obstacles: ObstaclesConfig
+
+    def check(self, key: str) -> None:
+        """A listed troop needs a workspace, starts, goals and a goal per start; a generated
+        layout lists none of them."""
+        if self.layout.n_vehicles > 0:
+            if self.starts or self.goals or self.vehicle_goal:
+                raise ConfigError(
+                    f"{key}.layout.n_vehicles",
+                    "0 when starts/goals are listed (a generated layout is scenario=swarm)",
+                    self.layout.n_vehicles,
+                )
+            return
+        if self.workspace is None:
+            raise ConfigError(f"{key}.workspace", "a box {lower, upper} (or a layout)", None)
+        if not self.starts:
+            raise ConfigError(f"{key}.starts", "at least one start [x, y]", [])
+        if not self.goals:
+            raise ConfigError(f"{key}.goals", "at least one goal [x, y]", [])
+        if len(self.vehicle_goal) != len(self.starts):
+            raise ConfigError(
+                f"{key}.vehicle_goal",
+                f"one goal index per start ({len(self.starts)})",
+                list(self.vehicle_goal),
+            )
+        for i, goal in enumerate(self.vehicle_goal):
+            if not 0 <= goal < len(self.goals):
+                raise ConfigError(
+                    f"{key}.vehicle_goal[{i}]", f"a goal index in 0..{len(self.goals) - 1}", goal
+                )
+
+
+class CostSelection(Enum):
+    all = "all"  # every vehicle's cost vectors
+    first = "first"  # vehicles 0..first-1
+    listed = "listed"  # the vehicles in `listed`
+
+
+class Viewer(Enum):
+    none = "none"  # no live viewer
+    spawn = "spawn"  # start a Rerun viewer and stream to it
+    connect = "connect"  # stream to a viewer already running at `viewer_url`
+
+
+@dataclass
+class CostsConfig:
+    """Whose cost vectors the recordings hold (poses are always recorded for every vehicle)."""
+
+    vehicles: CostSelection
+    first: int = field(metadata=rules(at_least(0)))  # with vehicles=first: vehicles 0..first-1
+    listed: list[int] = field(metadata=rules(each(at_least(0))))  # with vehicles=listed
+
+
+@dataclass
+class RecordConfig:
+    mcap: bool  # write run.mcap (the source of truth for the pipelines)
+    rrd: bool  # write run.rrd (the Rerun recording)
+    metrics: bool  # run the metrics stage on run.mcap at the end (needs mcap)
+    costs: CostsConfig
+    map_cells: int = field(metadata=rules(at_least(2), at_most(4000)))  # map cells per side
+    block_steps: int = field(metadata=rules(at_least(1)))  # .rrd columns of this many steps
+    viewer: Viewer  # also stream the Rerun recording to a live viewer
+    viewer_url: str  # for viewer=connect
+
+
+@dataclass
+class Config:
+    seed: int = field(metadata=rules(at_least(0)))  # drives every random stream
+    scenario: ScenarioConfig
+    planner: PlannerConfig  # one of the `planner` group's schemas (ContourPlannerConfig, ...)
+    record: RecordConfig

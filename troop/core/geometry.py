@@ -1,0 +1,10 @@
+"""Small geometry shared by the planners, the loop and the recorders."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def unit_vectors(angles: np.ndarray) -> np.ndarray:
+    """(...,) angles in the plane -> (..., 2) unit vectors [cos, sin]."""
+    return np.stack([np.cos(angles), np.sin(angles)], axis=-1)

@@ -1,0 +1,128 @@
+"""The simulation loop: plan, move (eq. 14), perturb, keep the safe distance, clamp, repeat.
+
+Plain numpy. `simulate` yields one `StepRecord` per pose; whoever drives it (the app, a study,
+a test) decides what to keep: the loop itself writes nothing.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from troop.config.schema import ClampAt, PerturbationConfig
+from troop.core.behaviour import draw_perturbation, safe_distance_shift
+from troop.core.geometry import unit_vectors
+from troop.core.planners.base import Plan, Planner
+from troop.core.state import Scenario, StepRecord, TroopState
+
+
+def initial_state(scenario: Scenario) -> TroopState:
+    to_goal = scenario.targets - scenario.starts
+    m, dims = scenario.starts.shape
+    state = TroopState(
+        positions=scenario.starts.copy(),
+        displacement=np.zeros((m, dims)),
+        headings=np.arctan2(to_goal[:, 1], to_goal[:, 0]),
+        arrived=np.zeros(m, dtype=bool),
+        arrival_step=np.full(m, -1),
+    )
+    return mark_arrivals(state, scenario, 0)
+
+
+def mark_arrivals(state: TroopState, scenario: Scenario, k: int) -> TroopState:
+    """Vehicles within `goal_tolerance` of their goal at pose k have arrived (and stay so)."""
+    if scenario.goal_tolerance is None:
+        return state
+    near = np.linalg.norm(state.positions - scenario.targets, axis=1) <= scenario.goal_tolerance
+    new = near & ~state.arrived
+    return replace(
+        state,
+        arrived=state.arrived | near,
+        arrival_step=np.where(new, k, state.arrival_step),
+    )
+
+
+def advance(
+    state: TroopState,
+    plan: Plan,
+    scenario: Scenario,
+    perturbation: PerturbationConfig,
+    perturbation_rng: np.random.Generator,
+) -> TroopState:
+    """Move every vehicle that has not arrived one step along its planned heading (eq. 14)."""
+    moving = ~state.arrived
+    angles = plan.headings
+    step = scenario.steps[:, None] * unit_vectors(angles)
+    lengths, offsets = draw_perturbation(perturbation_rng, scenario.steps, perturbation)
+    if perturbation.enabled:
+        step += lengths[:, None] * unit_vectors(angles + offsets)
+    positions = state.positions + np.where(moving[:, None], step, 0.0)
+    positions = safe_distance_shift(positions, moving, scenario.safe_distance)
+    if scenario.clamp_at is ClampAt.end:
+        positions = scenario.world.workspace.clamp(positions)
+    return replace(
+        state,
+        positions=positions,
+        displacement=positions - state.positions,
+        headings=np.where(moving, angles, state.headings),
+    )
+
+
+def min_separation(positions: np.ndarray) -> float:
+    """Smallest distance between two vehicles (inf for a single vehicle)."""
+    if len(positions) < 2:
+        return float("inf")
+    distances, _ = cKDTree(positions).query(positions, k=2)
+    return float(distances[:, 1].min())
+
+
+def simulate(
+    scenario: Scenario, planner: Planner, perturbation_rng: np.random.Generator
+) -> Iterator[StepRecord]:
+    """Poses k = 0..K of a run, to the arrival of all vehicles or `max_steps`, each with the
+    planner's decision there (none at the final pose K)."""
+    state = initial_state(scenario)
+    k = 0
+    while k < scenario.max_steps and not state.arrived.all():
+        if scenario.clamp_at is ClampAt.start:
+            state = replace(state, positions=scenario.world.workspace.clamp(state.positions))
+        started = time.perf_counter()
+        plan = planner.plan(
+            state.positions, state.predicted, scenario.targets, scenario.world.obstacles_at(k)
+        )
+        seconds = time.perf_counter() - started
+        yield StepRecord(k, state, plan.costs, min_separation(state.positions), seconds)
+        state = advance(state, plan, scenario, planner.perturbation, perturbation_rng)
+        state = mark_arrivals(state, scenario, k + 1)
+        k += 1
+    yield StepRecord(k, state, None, min_separation(state.positions), 0.0)
+
+
+@dataclass
+class RunTally:
+    """What a run amounts to, gathered record by record: `add` every StepRecord in order."""
+
+    steps: int = 0  # steps taken so far (poses with a decision)
+    min_separation: float = float("inf")  # over every pose so far
+    planner_seconds: list[float] = field(default_factory=list)  # per step
+    last: StepRecord | None = None  # the latest pose
+
+    def add(self, record: StepRecord) -> None:
+        if record.costs is not None:
+            self.steps += 1
+            self.planner_seconds.append(record.planner_seconds)
+        self.min_separation = min(self.min_separation, record.min_separation)
+        self.last = record
+
+    @property
+    def arrival_step(self) -> np.ndarray:
+        """(m,) first pose within tolerance of each vehicle, -1 if none (empty before any)."""
+        return np.empty(0, dtype=int) if self.last is None else self.last.state.arrival_step
+
+    @property
+    def all_arrived(self) -> bool:
+        return self.last is not None and bool(self.last.arrived.all())

@@ -1,0 +1,68 @@
+"""The log's contract: what `run.mcap` and `run.rrd` hold, shared by the writers and the readers.
+
+A leaf: it imports nothing of the project (and nothing outside the standard library), so the
+recorders (`troop.record`) and the post-processing stages (`pipelines`) can both depend on it
+without depending on each other. Change a name here and both sides change together.
+"""
+
+from __future__ import annotations
+
+# --- the run folder ---------------------------------------------------------------------------
+LOG_FILE = "run.mcap"  # the log: the source of truth for everything downstream
+RECORDING_FILE = "run.rrd"  # the Rerun recording
+TIMING_FILE = "timing.json"  # wall-clock planner time per step (kept out of the byte-stable log)
+METRICS_FILE = "metrics.json"  # run-level metrics (pipelines.metrics)
+VEHICLES_TABLE = "vehicles"  # per-vehicle metrics: vehicles.parquet and vehicles.csv
+DONE_FILE = "run.json"  # written last: the config's digest and the outputs it wrote
+FAILED_FILE = "failed.json"  # a sweep job that failed: {"error": reason}
+RUN_OUTPUTS = (  # what a run writes besides run.json (which lists those it wrote)
+    LOG_FILE,
+    RECORDING_FILE,
+    TIMING_FILE,
+    METRICS_FILE,
+    f"{VEHICLES_TABLE}.parquet",
+    f"{VEHICLES_TABLE}.csv",
+)
+
+# --- MCAP topics ------------------------------------------------------------------------------
+POSES = "/vehicles/poses"  # foxglove.PosesInFrame, one per pose k = 0..K
+COSTS = "/vehicles/costs"  # troop.CostVectors, one per step k = 0..K-1
+OBSTACLE_MAP = "/world/obstacle_map"  # foxglove.Grid, once
+GOALS = "/world/goals"  # foxglove.SceneUpdate, once
+OBSTACLES = "/world/obstacles"  # foxglove.SceneUpdate, once
+FRAME = "world"  # the frame id of every message
+EPOCH_NS = 946_684_800 * 10**9  # 2000-01-01T00:00:00Z: log time of step 0 (then + k dt)
+MAP_FIELD = "M_p"  # the Grid's one FLOAT32 field: eq. (12) over the workspace, row 0 lowest y
+
+# --- the cost vectors (troop.CostVectors) -----------------------------------------------------
+TERMS = ("goal", "obstacle", "neighbour", "composite")  # weighted terms; composite is their sum
+COST_MESSAGE = "troop.CostVectors"  # per step: timestamp = 1, step = 2, vehicles = 3 (repeated)
+VEHICLE_COSTS = "troop.VehicleCosts"  # per vehicle: TERMS = 1..4 (repeated float, length N),
+COST_FIELDS = {"chosen": 5, "arrived": 6, "vehicle": 7}  # fixed32, bool, fixed32
+
+# --- metadata records (one JSON text per key) -------------------------------------------------
+WORLD = "troop.world"  # everything needed to recompute every logged cost from the file alone
+CONFIG = "troop.config"  # the resolved config without Hydra's section, one key per entry
+STATUS = "troop.status"  # status, steps (K), reason
+
+COMPLETE, INCOMPLETE = "complete", "incomplete"  # troop.status `status`
+ALL_ARRIVED, MAX_STEPS = "all arrived", "max_steps"  # troop.status `reason` of a complete run
+
+# --- colours ----------------------------------------------------------------------------------
+GROUP_COLOURS = (  # matplotlib's tab10 as 8-bit RGB: a group looks the same in every output
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+)
+
+
+def group_colour(group: int) -> tuple[int, int, int]:
+    """8-bit RGB of a group (the palette repeats after ten groups)."""
+    return GROUP_COLOURS[group % len(GROUP_COLOURS)]

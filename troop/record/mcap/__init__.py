@@ -1,0 +1,1 @@
+"""`run.mcap`: the log (the source of truth), protobuf with Foxglove schemas."""

@@ -1,0 +1,171 @@
+"""The messages and metadata of `run.mcap`, built from the run's header and its steps.
+
+Poses and cost vectors are encoded as numpy blocks (`wire`): one call per step, not per vehicle.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+from foxglove_schemas_protobuf.Color_pb2 import Color
+from foxglove_schemas_protobuf.Grid_pb2 import Grid
+from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
+from foxglove_schemas_protobuf.Pose_pb2 import Pose
+from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
+from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from foxglove_schemas_protobuf.Vector2_pb2 import Vector2
+from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+from google.protobuf.timestamp_pb2 import Timestamp
+
+from troop.core.state import StepRecord
+from troop.log_contract import EPOCH_NS, FRAME, MAP_FIELD, group_colour
+from troop.record.mcap import wire
+from troop.record.mcap.schema import CostVectors
+from troop.record.recorder import ObstacleMap, RunHeader
+
+
+def world_metadata(header: RunHeader) -> dict[str, str]:
+    """Everything a reader needs to recompute each logged cost, one JSON text per key."""
+    scenario, planner = header.scenario, header.config["planner"]
+    workspace, obstacles = scenario.world.workspace, scenario.world.obstacles
+    values = {
+        "workspace": [workspace.lower.tolist(), workspace.upper.tolist()],
+        "obstacle_centres": obstacles.centres.tolist(),
+        "obstacle_weights": obstacles.weights.tolist(),
+        "obstacle_widths": obstacles.widths.tolist(),
+        "core_radius": scenario.core_radius,
+        "goals": scenario.goals.tolist(),
+        "vehicle_goal": scenario.vehicle_goal.tolist(),
+        "vehicle_target": scenario.targets.tolist(),
+        "vehicle_group": scenario.vehicle_group.tolist(),
+        "vehicle_step": scenario.steps.tolist(),
+        "vehicle_radius": scenario.vehicle_radius,
+        "safe_distance": scenario.safe_distance,
+        "goal_tolerance": scenario.goal_tolerance,
+        "contour_angles": header.contour.angles.tolist(),
+        "contour_radius": planner["contour_radius"],
+        "w_obstacle": planner["w_obstacle"],
+        "obstacle_combine": planner["obstacle_combine"],
+        "obstacle_cutoff": planner["obstacle_cutoff"],
+        "w_goal": planner["w_goal"],
+        "goal_cost": planner["goal_cost"],
+        "w_neighbour": planner["w_neighbour"],
+        "neighbour_width": planner["neighbour_width"],
+        "neighbour_cutoff": planner["neighbour_cutoff"],
+        "neighbour_prediction": "last position plus last displacement",
+        "dt": scenario.dt,
+        "epoch_ns": EPOCH_NS,
+        "n_vehicles": scenario.n_vehicles,
+        "cost_vehicles": header.cost_vehicles.tolist(),
+    }
+    return {key: json.dumps(value) for key, value in values.items()}
+
+
+def flat_pose(x: float, y: float) -> Pose:
+    return Pose(position=Vector3(x=x, y=y), orientation=Quaternion(w=1.0))
+
+
+def grid(stamp: Timestamp, obstacle_map: ObstacleMap) -> Grid:
+    """foxglove.Grid of M_p: one FLOAT32 field, row 0 at the lowest y."""
+    values = obstacle_map.values.astype("<f4")
+    columns = values.shape[1]
+    return Grid(
+        timestamp=stamp,
+        frame_id=FRAME,
+        pose=flat_pose(*obstacle_map.lower),
+        column_count=columns,
+        cell_size=Vector2(x=obstacle_map.cell_size[0], y=obstacle_map.cell_size[1]),
+        row_stride=columns * 4,
+        cell_stride=4,
+        fields=[PackedElementField(name=MAP_FIELD, offset=0, type=PackedElementField.FLOAT32)],
+        data=values.tobytes(),
+    )
+
+
+def goal_scene(stamp: Timestamp, header: RunHeader) -> SceneUpdate:
+    """A sphere per goal in its group's colour, diameter 2 x goal tolerance."""
+    s = header.scenario
+    radius = s.goal_tolerance if s.goal_tolerance is not None else s.vehicle_radius
+    update = SceneUpdate()
+    for g, goal in enumerate(s.goals):
+        entity = update.entities.add(timestamp=stamp, frame_id=FRAME, id=f"goal {g}")
+        r, gr, b = (channel / 255.0 for channel in group_colour(g))
+        entity.spheres.add(
+            pose=flat_pose(goal[0], goal[1]),
+            size=Vector3(x=2 * radius, y=2 * radius, z=0.05),
+            color=Color(r=r, g=gr, b=b, a=0.6),
+        )
+    return update
+
+
+def obstacle_scene(stamp: Timestamp, header: RunHeader) -> SceneUpdate:
+    """Per obstacle a cylinder of diameter 2 v_i and one of its core."""
+    s = header.scenario
+    obstacles = s.world.obstacles
+    update = SceneUpdate()
+    for i, (centre, width) in enumerate(zip(obstacles.centres, obstacles.widths, strict=True)):
+        entity = update.entities.add(timestamp=stamp, frame_id=FRAME, id=f"obstacle {i}")
+        pose = flat_pose(centre[0], centre[1])
+        for diameter, alpha in ((2 * width, 0.25), (2 * s.core_radius * width, 0.8)):
+            entity.cylinders.add(
+                pose=pose,
+                size=Vector3(x=diameter, y=diameter, z=0.1),
+                color=Color(r=0.8, g=0.1, b=0.1, a=alpha),
+            )
+    return update
+
+
+def pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
+    """foxglove.PosesInFrame of pose k, the poses encoded as one block (z = 0, yaw = heading)."""
+    m = len(step.positions)
+    zeros = np.zeros(m)
+    half = 0.5 * step.headings
+    position = wire.submessages(
+        1,
+        np.hstack(
+            [
+                wire.doubles(1, step.positions[:, 0]),
+                wire.doubles(2, step.positions[:, 1]),
+                wire.doubles(3, zeros),
+            ]
+        ),
+    )
+    orientation = wire.submessages(
+        2,
+        np.hstack(
+            [
+                wire.doubles(1, zeros),
+                wire.doubles(2, zeros),
+                wire.doubles(3, np.sin(half)),
+                wire.doubles(4, np.cos(half)),
+            ]
+        ),
+    )
+    poses = wire.submessages(3, np.hstack([position, orientation]))
+    return PosesInFrame(timestamp=stamp, frame_id=FRAME).SerializeToString() + poses.tobytes()
+
+
+def cost_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> bytes:
+    """troop.CostVectors of step k for `vehicles` (indices), their entries encoded as one block."""
+    c = step.costs
+    assert c is not None, "the final pose has no cost vectors"
+    columns = [
+        wire.packed_floats(1, c.goal[vehicles]),
+        wire.packed_floats(2, c.obstacle[vehicles]),
+        wire.packed_floats(3, c.neighbour[vehicles]),
+        wire.packed_floats(4, c.composite[vehicles]),
+        wire.fixed32s(5, c.chosen[vehicles]),
+        wire.bools(6, step.arrived[vehicles]),
+        wire.fixed32s(7, vehicles),
+    ]
+    entries = wire.submessages(3, np.hstack(columns))
+    header = CostVectors(timestamp=stamp, step=step.step).SerializeToString()
+    return header + entries.tobytes()
+
+
+def config_metadata(config: dict[str, Any]) -> dict[str, str]:
+    """The resolved config, one JSON text per top-level entry."""
+    return {key: json.dumps(value) for key, value in config.items()}

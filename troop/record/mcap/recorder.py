@@ -1,0 +1,119 @@
+"""`run.mcap`: the run's log, protobuf-encoded with Foxglove schemas (the source of truth).
+
+Topics, schemas and metadata keys are the log contract's (`troop.log_contract`). The log time of
+step k is EPOCH_NS + k dt, so the same config and seed give the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from foxglove_schemas_protobuf.Grid_pb2 import Grid
+from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from google.protobuf.timestamp_pb2 import Timestamp
+from mcap.well_known import MessageEncoding
+from mcap.writer import CompressionType, IndexType, Writer
+from mcap_protobuf.schema import register_schema
+
+from troop.core.state import StepRecord
+from troop.log_contract import (
+    COMPLETE,
+    CONFIG,
+    COSTS,
+    EPOCH_NS,
+    GOALS,
+    INCOMPLETE,
+    OBSTACLE_MAP,
+    OBSTACLES,
+    POSES,
+    STATUS,
+    WORLD,
+)
+from troop.record.mcap import messages
+from troop.record.mcap.schema import CostVectors
+from troop.record.recorder import RunHeader, RunOutcome
+
+TOPICS = {
+    POSES: PosesInFrame,
+    COSTS: CostVectors,
+    OBSTACLE_MAP: Grid,
+    GOALS: SceneUpdate,
+    OBSTACLES: SceneUpdate,
+}
+
+
+class McapRecorder:
+    """Streams a run into `path` (claimed by the app, still empty); `close` finishes the file."""
+
+    def __init__(self, path: Path) -> None:
+        self.path: Path | None = path
+
+    def start(self, header: RunHeader) -> None:
+        assert self.path is not None
+        self.header = header
+        self.dt = header.scenario.dt
+        self.file = self.path.open("wb")
+        try:
+            self.writer = Writer(
+                self.file,
+                compression=CompressionType.ZSTD,
+                index_types=IndexType.ALL & ~IndexType.ATTACHMENT,
+            )
+            self.writer.start(profile="", library="troop")
+            self.channels = {
+                topic: self.writer.register_channel(
+                    topic, MessageEncoding.Protobuf, register_schema(self.writer, message)
+                )
+                for topic, message in TOPICS.items()
+            }
+            self.sequence = dict.fromkeys(TOPICS, 0)
+            self.writer.add_metadata(WORLD, messages.world_metadata(header))
+            self.writer.add_metadata(CONFIG, messages.config_metadata(header.config))
+            stamp = self.stamp(0)
+            self.write(OBSTACLE_MAP, 0, messages.grid(stamp, header.obstacle_map))
+            self.write(GOALS, 0, messages.goal_scene(stamp, header))
+            self.write(OBSTACLES, 0, messages.obstacle_scene(stamp, header))
+        except BaseException:
+            self.file.close()
+            self.path.unlink()  # nothing of the run is in it yet: no half-written log is left
+            raise
+
+    def log_time(self, k: int) -> int:
+        return EPOCH_NS + round(k * self.dt * 1e9)
+
+    def stamp(self, k: int) -> Timestamp:
+        return Timestamp(seconds=self.log_time(k) // 10**9, nanos=self.log_time(k) % 10**9)
+
+    def write(self, topic: str, k: int, message: Any) -> None:
+        """Add a message (a protobuf object, or its encoded bytes) at the log time of step k."""
+        data = message if isinstance(message, bytes) else message.SerializeToString()
+        self.writer.add_message(
+            self.channels[topic],
+            log_time=self.log_time(k),
+            data=data,
+            publish_time=self.log_time(k),
+            sequence=self.sequence[topic],
+        )
+        self.sequence[topic] += 1
+
+    def record(self, step: StepRecord) -> None:
+        k = step.step
+        self.write(POSES, k, messages.pose_bytes(self.stamp(k), step))
+        if step.costs is not None:
+            vehicles = self.header.cost_vehicles
+            self.write(COSTS, k, messages.cost_bytes(self.stamp(k), step, vehicles))
+
+    def close(self, outcome: RunOutcome) -> None:
+        status = {
+            "status": json.dumps(COMPLETE if outcome.complete else INCOMPLETE),
+            "steps": json.dumps(outcome.steps),
+            "reason": json.dumps(outcome.reason),
+        }
+        try:
+            self.writer.add_metadata(STATUS, status)
+            self.writer.finish()
+        finally:
+            self.file.close()

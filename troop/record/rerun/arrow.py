@@ -1,0 +1,67 @@
+"""Arrow columns that `rerun-sdk` 0.41 has no batch constructor for (the code tied to its
+Arrow types): bar-chart tensors per row, two-point line strips, and columns of ready arrays."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+
+TENSOR_TYPE = rr.components.TensorDataBatch(np.zeros(1, np.float32)).as_arrow_array().type
+STRIP_TYPE = rr.components.LineStrip2DBatch([[[0.0, 0.0], [1.0, 1.0]]]).as_arrow_array().type
+
+
+class ArrowBatch:
+    """A ready-made Arrow array where Rerun expects a component batch."""
+
+    def __init__(self, array: pa.Array) -> None:
+        self.array = array
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+def tensor_rows(values: np.ndarray) -> pa.Array:
+    """(rows, n) -> Arrow TensorData: `rows` 1-D float32 tensors of length n (bar chart values).
+
+    `rr.BarChart.columns` takes a single tensor, so the column is built here directly.
+    """
+    rows, n = values.shape
+    starts = np.arange(rows + 1, dtype=np.int32)
+    shape = pa.ListArray.from_arrays(
+        pa.array(starts), pa.array(np.full(rows, n, np.uint64)), type=TENSOR_TYPE["shape"].type
+    )
+    names = pa.nulls(rows, TENSOR_TYPE["names"].type)
+    union = TENSOR_TYPE["buffer"].type
+    f32 = [field.name for field in union].index("F32")
+    children = [pa.nulls(0, type=field.type) for field in union]
+    children[f32] = pa.ListArray.from_arrays(
+        pa.array(starts * n),
+        pa.array(np.ascontiguousarray(values, dtype=np.float32).ravel()),
+        type=union[f32].type,
+    )
+    type_ids = pa.py_buffer(np.full(rows, union.type_codes[f32], np.int8))
+    buffer = pa.Array.from_buffers(
+        type=union,
+        length=rows,
+        buffers=[None, type_ids, pa.py_buffer(starts[:-1])],
+        children=children,
+    )
+    return pa.StructArray.from_arrays([shape, names, buffer], fields=list(TENSOR_TYPE))
+
+
+def segment_strips(segments: np.ndarray) -> pa.Array:
+    """(n, 2, 2) -> Arrow LineStrip2D: n strips of two points (cheaper than the generic path)."""
+    point_type = STRIP_TYPE.value_type
+    points = pa.FixedSizeListArray.from_arrays(
+        pa.array(np.ascontiguousarray(segments, dtype=np.float32).ravel()), type=point_type
+    )
+    offsets = pa.array(np.arange(0, 2 * len(segments) + 1, 2, dtype=np.int32))
+    return pa.ListArray.from_arrays(offsets, points, type=STRIP_TYPE)
+
+
+def column(
+    descriptor: rr.ComponentDescriptor, array: pa.Array, lengths: np.ndarray | None = None
+) -> rr.ComponentColumn:
+    """A column of `array`'s rows split into `lengths` rows per step (default: one)."""
+    return rr.ComponentColumn(descriptor, ArrowBatch(array), lengths=lengths)

@@ -1,0 +1,81 @@
+"""The default blueprint: the map large on the left; cost bar charts, chosen terms,
+separation and events beside it."""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun.blueprint as rrb
+
+from troop.log_contract import TERMS
+from troop.record.recorder import RunHeader
+
+BLUEPRINT_VEHICLES = 8  # the default blueprint has cost views for at most this many vehicles
+
+
+def blueprint(header: RunHeader) -> rrb.Blueprint:
+    """The map large on the left; cost bar charts, chosen terms, separation and events beside it."""
+    scenario, cost_vehicles = header.scenario, header.cost_vehicles
+    lower, upper = scenario.world.workspace.lower, scenario.world.workspace.upper
+    margin = 0.03 * float(np.max(upper - lower))
+    world = rrb.Spatial2DView(
+        name="Troop on the obstacle map M_p",
+        origin="/",
+        contents="/world/**",
+        visual_bounds=rrb.VisualBounds2D(
+            x_range=[lower[0] - margin, upper[0] + margin],
+            y_range=[-upper[1] - margin, -lower[1] + margin],  # /world flips y
+        ),
+        overrides={
+            "/world/trails": rrb.VisibleTimeRanges(
+                timeline="step",
+                start=rrb.TimeRangeBoundary.infinite(),
+                end=rrb.TimeRangeBoundary.cursor_relative(seq=0),
+            )
+        },
+    )
+    shown = [int(i) for i in cost_vehicles[:BLUEPRINT_VEHICLES]]
+    plots: list[rrb.Container | rrb.View] = []
+    shares: list[float] = []
+    if shown:
+        plots.append(rrb.Tabs(*[cost_bars(i) for i in shown]))
+        plots.append(
+            rrb.Tabs(
+                *[
+                    rrb.TimeSeriesView(name=f"Vehicle {i}: chosen direction", origin=f"/chosen/{i}")
+                    for i in shown
+                ]
+            )
+        )
+        shares += [2.0, 1.2]
+    if scenario.n_vehicles > 1:
+        plots.append(rrb.TimeSeriesView(name="Smallest separation", origin="/separation"))
+        shares.append(1.0)
+    plots.append(
+        rrb.Horizontal(
+            rrb.TextLogView(
+                name="Arrivals",
+                origin="/events",
+                columns=rrb.TextLogColumns(
+                    timeline_columns=[rrb.encodings.TimelineColumn("step")],
+                    text_log_columns=["body"],
+                ),
+            ),
+            rrb.TextDocumentView(name="Run", origin="/run"),
+        )
+    )
+    shares.append(0.8)
+    return rrb.Blueprint(
+        rrb.Horizontal(world, rrb.Vertical(*plots, row_shares=shares), column_shares=[3, 2]),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed", timeline="step", play_state="playing"),
+    )
+
+
+def cost_bars(vehicle: int) -> rrb.Grid:
+    """Vehicle i's four weighted terms over the contour at the cursor's step, one chart each."""
+    return rrb.Grid(
+        *[rrb.BarChartView(name=term, origin=f"/costs/{vehicle}/{term}") for term in TERMS],
+        grid_columns=2,
+        name=f"Vehicle {vehicle}: costs at the step",
+    )

@@ -1,0 +1,248 @@
+"""`run.rrd`: the run as a Rerun recording with a default blueprint (the paper's Figs. 6-9).
+
+Timelines `step` (k) and `sim_time` (k dt). Static entities are logged once at the start
+(`static`), the rest is sent as columns, `block_steps` steps at a time; poses for every vehicle,
+costs for the header's `cost_vehicles` only.
+
+  /world                       flips y (2-D views draw y down): the space of the map view
+  /world/map                   M_p (eq. 12) as a colour-mapped depth image in world units
+  /world/bounds                the workspace
+  /world/obstacles             centres labelled with c_i and v_i; /width and /core circles
+  /world/goals                 goal points; /tolerance circles around each vehicle's target
+  /world/vehicles              positions at step k, coloured by group; /heading arrows
+  /world/trails                one segment per vehicle per step (drawn from the start to the cursor)
+  /world/contour/{i}           vehicle i's N contour points coloured by composite cost (Step 5);
+                               the chosen one larger, with an arrow /chosen to it
+  /costs/{i}/{term}            the weighted terms at step k as bar charts over theta_m (Fig. 8)
+  /chosen/{i}/{term}           the chosen direction's terms over the steps (Fig. 7)
+  /separation/min              the smallest inter-vehicle distance; /safe_distance, /contact
+  /events/arrivals             one text line per arrival
+  /run/status                  complete or incomplete and why (also the recording property `status`)
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from troop.config.schema import RecordConfig
+from troop.core.geometry import unit_vectors
+from troop.core.planners.contour import sample_contour
+from troop.core.state import StepRecord
+from troop.log_contract import TERMS
+from troop.record.recorder import RunHeader, RunOutcome
+from troop.record.rerun.arrow import column, segment_strips, tensor_rows
+from troop.record.rerun.blueprint import blueprint
+from troop.record.rerun.sinks import sinks
+from troop.record.rerun.static import log_cost_styles, log_status, log_styles, log_world
+from troop.record.rerun.style import cost_colours
+
+logger = logging.getLogger("troop")
+APPLICATION_ID = "troop"
+FLUSH_SECONDS = 30.0  # at close, how long a slow live viewer may take to receive the rest
+
+
+@dataclass(frozen=True)
+class PendingStep:
+    """A step kept until its block is sent; costs of the recorded vehicles only."""
+
+    step: int
+    positions: np.ndarray  # (m, 2)
+    headings: np.ndarray  # (m,)
+    arrived: np.ndarray  # (m,) bool
+    costs: np.ndarray | None  # (4, c, N) float32 in TERMS order; None at the final pose
+    chosen: np.ndarray | None  # (c,)
+    min_separation: float
+
+
+class RerunRecorder:
+    """Streams a run to `path` (an .rrd) and/or a live viewer (`record.viewer`)."""
+
+    def __init__(self, record: RecordConfig, path: Path | None) -> None:
+        self.settings = record
+        self.path = path
+        self.block_steps = max(record.block_steps, 1)
+        self.pending: list[PendingStep] = []
+        self.previous: PendingStep | None = None  # the last step sent (for trails and arrivals)
+
+    def start(self, header: RunHeader) -> None:
+        """Open the file and/or the viewer (UserError if a viewer cannot be reached) and log the
+        static content."""
+        self.header = header
+        self.directions = unit_vectors(header.contour.angles)  # (N, 2)
+        self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=header.recording_id)
+        self.stream.set_sinks(
+            *sinks(self.settings, self.path, self.stream), default_blueprint=blueprint(header)
+        )
+        self.stream.send_recording_name(header.recording_id)
+        log_world(self.stream, header)
+        log_styles(self.stream, header)
+        log_cost_styles(self.stream, header)
+        log_status(self.stream, header, None)
+
+    def record(self, step: StepRecord) -> None:
+        costs = chosen = None
+        if step.costs is not None:
+            rows = self.header.cost_vehicles
+            costs = np.stack([getattr(step.costs, term)[rows] for term in TERMS])
+            costs = costs.astype(np.float32)
+            chosen = step.costs.chosen[rows]
+        pending = PendingStep(
+            step.step,
+            step.positions.copy(),
+            step.headings.copy(),
+            step.arrived.copy(),
+            costs,
+            chosen,
+            step.min_separation,
+        )
+        self.pending.append(pending)
+        if len(self.pending) >= self.block_steps:
+            self.send_block()
+
+    def close(self, outcome: RunOutcome) -> None:
+        """Send what is pending and the final status, then finish the file and the stream."""
+        try:
+            self.send_block()
+            log_status(self.stream, self.header, outcome)
+            self.stream.flush(timeout_sec=FLUSH_SECONDS)
+        except RuntimeError as error:  # a live viewer that went away: the file is still finished
+            logger.warning(f"the Rerun stream was not fully delivered: {error}")
+        finally:
+            self.stream.disconnect()
+
+    def send_block(self) -> None:
+        """Send the pending steps: one block of columns per entity."""
+        block, self.pending = self.pending, []
+        if not block:
+            return
+        steps = np.array([p.step for p in block])
+        positions = np.stack([p.positions for p in block]).astype(np.float32)  # (s, m, 2)
+        self.send_vehicles(steps, positions, np.stack([p.headings for p in block]))
+        self.send_trails(steps, positions)
+        self.send_separation(steps, np.array([p.min_separation for p in block]))
+        arrived = np.stack([p.arrived for p in block])
+        self.send_arrivals(steps, arrived)
+        costed = [p.costs is not None for p in block]
+        if any(costed) and len(self.header.cost_vehicles):
+            self.send_costs(
+                steps[costed],
+                np.stack([p.costs for p in block if p.costs is not None]),
+                np.stack([p.chosen for p in block if p.chosen is not None]),
+                positions[costed][:, self.header.cost_vehicles],
+                ~arrived[costed][:, self.header.cost_vehicles],
+            )
+        self.previous = block[-1]
+
+    def send(self, entity: str, steps: np.ndarray, columns: list[rr.ComponentColumn]) -> None:
+        times = [
+            rr.TimeColumn("step", sequence=steps),
+            rr.TimeColumn("sim_time", duration=steps * self.header.scenario.dt),
+        ]
+        self.stream.send_columns(entity, times, columns)
+
+    def send_vehicles(self, steps: np.ndarray, positions: np.ndarray, headings: np.ndarray) -> None:
+        """positions (s, m, 2), headings (s, m) of every vehicle."""
+        s, m = positions.shape[:2]
+        flat = positions.reshape(-1, 2)
+        lengths = np.full(s, m)
+        vectors = 3.0 * self.header.scenario.vehicle_radius * unit_vectors(headings.ravel())
+        vehicles = rr.Points2D.columns(positions=flat).partition(lengths)
+        heading = rr.Arrows2D.columns(origins=flat, vectors=vectors).partition(lengths)
+        self.send("/world/vehicles", steps, list(vehicles))
+        self.send("/world/vehicles/heading", steps, list(heading))
+
+    def send_trails(self, steps: np.ndarray, positions: np.ndarray) -> None:
+        """At step k one segment per vehicle from pose k-1 to pose k (none at k = 0)."""
+        if self.previous is None:
+            before, steps, positions = positions[:-1], steps[1:], positions[1:]
+        else:
+            before = np.concatenate([self.previous.positions[None], positions[:-1]])
+        if len(steps) == 0:
+            return
+        segments = np.stack([before, positions], axis=2).reshape(-1, 2, 2)
+        lengths = np.full(len(steps), positions.shape[1])
+        strips = column(rr.LineStrips2D.descriptor_strips(), segment_strips(segments), lengths)
+        self.send("/world/trails", steps, [strips])
+
+    def send_separation(self, steps: np.ndarray, smallest: np.ndarray) -> None:
+        """The smallest inter-vehicle distance per step, with the safe and contact distances."""
+        if self.header.scenario.n_vehicles < 2:
+            return
+        self.send("/separation/min", steps, list(rr.Scalars.columns(scalars=smallest)))
+        s = self.header.scenario
+        for name, value in (("safe_distance", s.safe_distance), ("contact", 2 * s.vehicle_radius)):
+            line = rr.Scalars.columns(scalars=np.full(len(steps), value))
+            self.send(f"/separation/{name}", steps, list(line))
+
+    def send_arrivals(self, steps: np.ndarray, arrived: np.ndarray) -> None:
+        """A text line at the first step each vehicle is within tolerance of its goal."""
+        if self.previous is None:
+            before = np.zeros_like(arrived[:1])
+        else:
+            before = self.previous.arrived[None]
+        rows, vehicles = np.nonzero(arrived & ~np.concatenate([before, arrived[:-1]]))
+        if len(rows) == 0:
+            return
+        goals = self.header.scenario.vehicle_goal[vehicles]
+        texts = [
+            f"step {k}: vehicle {v} arrived at goal {g}"
+            for k, v, g in zip(steps[rows], vehicles, goals, strict=True)
+        ]
+        lines = rr.TextLog.columns(text=texts, level=["INFO"] * len(texts))
+        self.send("/events/arrivals", steps[rows], list(lines))
+
+    def send_costs(
+        self,
+        steps: np.ndarray,
+        costs: np.ndarray,
+        chosen: np.ndarray,
+        positions: np.ndarray,
+        moving: np.ndarray,
+    ) -> None:
+        """Contours, bar charts and chosen terms of the c recorded vehicles.
+
+        costs (s, 4, c, N), chosen (s, c), positions (s, c, 2), moving (s, c): not yet arrived.
+        """
+        picked = np.take_along_axis(costs, chosen[:, None, :, None], axis=3)[..., 0]  # (s, 4, c)
+        composite = TERMS.index("composite")
+        for j, i in enumerate(self.header.cost_vehicles):
+            self.send_contour(
+                i, steps, positions[:, j], costs[:, composite, j], chosen[:, j], moving[:, j]
+            )
+            for t, term in enumerate(TERMS):
+                values = column(rr.BarChart.descriptor_values(), tensor_rows(costs[:, t, j]))
+                self.send(f"/costs/{i}/{term}", steps, [values])
+                scalars = rr.Scalars.columns(scalars=picked[:, t, j])
+                self.send(f"/chosen/{i}/{term}", steps, list(scalars))
+
+    def send_contour(
+        self,
+        vehicle: int,
+        steps: np.ndarray,
+        centre: np.ndarray,
+        composite: np.ndarray,
+        chosen: np.ndarray,
+        moving: np.ndarray,
+    ) -> None:
+        """A vehicle's contour coloured by composite cost, the chosen point larger with an arrow.
+
+        centre (s, 2), composite (s, N), chosen (s,), moving (s,): empty once it has arrived.
+        """
+        n, r = composite.shape[1], self.header.contour.radius
+        points = sample_contour(centre[moving], self.directions, r)  # (s', N, 2)
+        radii = np.where(np.arange(n)[None] == chosen[moving, None], 0.12 * r, 0.05 * r)
+        contour = rr.Points2D.columns(
+            positions=points.reshape(-1, 2),
+            colors=cost_colours(composite[moving]).reshape(-1, 3),
+            radii=radii.ravel(),
+        )
+        self.send(f"/world/contour/{vehicle}", steps, list(contour.partition(moving * n)))
+        arrow = rr.Arrows2D.columns(
+            origins=centre[moving], vectors=r * self.directions[chosen[moving]]
+        )
+        self.send(f"/world/contour/{vehicle}/chosen", steps, list(arrow.partition(moving * 1)))
