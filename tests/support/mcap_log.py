@@ -1,0 +1,102 @@
+"""The one helper that reads `run.mcap` in tests: with the `mcap` reader and the schemas stored
+in the file (never with troop's own reader, `pipelines.read`, which tests check against it)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+EPOCH_NS = int(datetime(2000, 1, 1, tzinfo=UTC).timestamp()) * 10**9  # log time of step 0
+
+
+@dataclass
+class Message:
+    schema: str
+    log_time: int
+    publish_time: int
+    sequence: int
+    decoded: Any
+
+
+@dataclass
+class Log:
+    summary: Any
+    messages: dict[str, list[Message]]  # topic -> messages in log-time order
+    metadata: dict[str, dict[str, Any]]  # record name -> {key: json.loads(value)}
+
+    @property
+    def world(self) -> dict[str, Any]:
+        return self.metadata["troop.world"]
+
+    @property
+    def config(self) -> dict[str, Any]:
+        return self.metadata["troop.config"]
+
+    @property
+    def status(self) -> dict[str, Any]:
+        return self.metadata["troop.status"]
+
+    def positions(self) -> np.ndarray:
+        """(K+1, m, 2) logged positions."""
+        return np.array(
+            [[(p.position.x, p.position.y) for p in m.decoded.poses] for m in self.poses]
+        )
+
+    def headings(self) -> np.ndarray:
+        """(K+1, m) headings from the logged quaternions about z."""
+        return np.array(
+            [
+                [2.0 * math.atan2(p.orientation.z, p.orientation.w) for p in m.decoded.poses]
+                for m in self.poses
+            ]
+        )
+
+    def term(self, name: str) -> np.ndarray:
+        """(K, m, N) one logged cost term ("goal", "obstacle", "neighbour", "composite")."""
+        return np.array(
+            [[list(getattr(v, name)) for v in m.decoded.vehicles] for m in self.costs],
+            dtype=np.float32,
+        )
+
+    @property
+    def poses(self) -> list[Message]:
+        return self.messages.get("/vehicles/poses", [])
+
+    @property
+    def costs(self) -> list[Message]:
+        return self.messages.get("/vehicles/costs", [])
+
+
+def read_log(path: Path) -> Log:
+    with path.open("rb") as file:
+        reader = make_reader(file, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        messages: dict[str, list[Message]] = defaultdict(list)
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            messages[channel.topic].append(
+                Message(
+                    schema.name, message.log_time, message.publish_time, message.sequence, decoded
+                )
+            )
+        metadata = {
+            record.name: {key: json.loads(value) for key, value in record.metadata.items()}
+            for record in reader.iter_metadata()
+        }
+    return Log(summary, dict(messages), metadata)
+
+
+def stamp_ns(timestamp: Any) -> int:
+    return timestamp.seconds * 10**9 + timestamp.nanos
+
+
+def log_time(k: int, dt: float) -> int:
+    return EPOCH_NS + round(k * dt * 1e9)
