@@ -1,1 +1,2 @@
-"""The app: the Hydra command, config loading, one run's session, the recorder lifecycle, sweeps, signals and printing."""
+"""The app: the Hydra command, config loading, one run's session, the recorder lifecycle,
+sweeps, signals and printing."""
