@@ -196,9 +196,14 @@ def aggregate(paths: list[Path], out: Path | None = None) -> tuple[pd.DataFrame,
     summary = summary_table(runs, keys)
     out = out or (paths[0] if len(paths) == 1 and paths[0].is_dir() else common_parent(folders))
     for name, table in (("runs", runs), ("summary", summary)):
-        write_atomically(out / f"{name}.parquet", lambda p, t=table: t.to_parquet(p, index=False))
-        write_atomically(out / f"{name}.csv", lambda p, t=table: t.to_csv(p, index=False))
+        write_table(out, name, table)
     return runs, summary
+
+
+def write_table(out: Path, name: str, table: pd.DataFrame) -> None:
+    """`table` as out/`name`.parquet and out/`name`.csv."""
+    write_atomically(out / f"{name}.parquet", lambda p: table.to_parquet(p, index=False))
+    write_atomically(out / f"{name}.csv", lambda p: table.to_csv(p, index=False))
 
 
 def common_parent(folders: list[Path]) -> Path:

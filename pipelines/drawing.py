@@ -71,7 +71,9 @@ def draw_obstacles(ax: Axes, log: RunLog, ink: str) -> None:
     widths = log.world_array("obstacle_widths")
     for i, (centre, width) in enumerate(zip(centres, widths, strict=True)):
         label = f"core ({core:g} v$_i$)" if i == 0 else None
-        ax.add_patch(Circle(centre, core * width, fill=False, ec=ink, ls="--", lw=0.9, label=label))
+        ax.add_patch(
+            Circle(tuple(centre), core * width, fill=False, ec=ink, ls="--", lw=0.9, label=label)
+        )
     ax.plot(
         *centres.T,
         "+",
@@ -101,7 +103,9 @@ def draw_goals(ax: Axes, log: RunLog) -> None:
         colour = group_colour(heading[0]) if len(heading) else "grey"
         ax.plot(*point, "*", color=colour, markersize=16, markeredgecolor="black")
         if tolerance is not None:
-            ax.add_patch(Circle(point, tolerance, fill=False, edgecolor=colour, linewidth=1.2))
+            ax.add_patch(
+                Circle(tuple(point), tolerance, fill=False, edgecolor=colour, linewidth=1.2)
+            )
     legend_entry(ax, "goal", marker="*", color="white", markeredgecolor="black", markersize=14)
 
 
@@ -140,6 +144,8 @@ def add_legend(fig: Figure, ax: Axes, facecolor: str = "white") -> None:
 def emphasise(legend: Legend) -> None:
     """Draw a legend's faint and thin artists opaque and visible."""
     for handle in legend.legend_handles:
+        if handle is None:  # an entry without a legend handler: nothing drawn to emphasise
+            continue
         handle.set_alpha(1.0)
         if isinstance(handle, Line2D):
             handle.set_linewidth(max(handle.get_linewidth(), 1.5))

@@ -50,7 +50,8 @@ def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
     """(K+1, m, 2) -> (K+1, m) distance to the nearest other vehicle (inf for a lone one)."""
     if positions.shape[1] < 2:
         return np.full(positions.shape[:2], np.inf)
-    return np.stack([cKDTree(p).query(p, k=2)[0][:, 1] for p in positions])
+    # asarray: no copy of the (m, 2) distances, only their type (a query of many points)
+    return np.stack([np.asarray(cKDTree(p).query(p, k=2)[0])[:, 1] for p in positions])
 
 
 def clearance(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import partial
+from typing import Any
 
 import numpy as np
 from matplotlib.colors import PowerNorm
@@ -189,6 +190,7 @@ def fig7_goal_term(log: RunLog) -> Figure:
     group = np.asarray(log.world["vehicle_group"])
     per_vehicle = len(log.cost_vehicles) <= 12  # else thin lines, one legend entry per group
     seen: dict[int, int] = {}
+    style: dict[str, Any]  # keyword arguments of Axes.plot
     for j, vehicle in enumerate(log.cost_vehicles):
         g = int(group[vehicle])
         rank = seen[g] = seen.get(g, -1) + 1  # the vehicle's place among its group's lines

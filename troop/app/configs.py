@@ -37,20 +37,26 @@ def config_path() -> str:
 def check_known_keys(node: Any, key: str = "") -> None:
     """Refuse keys the schema does not declare: `+planner.foo=1` would be ignored silently."""
     if isinstance(node, DictConfig):
-        schema = OmegaConf.get_type(node)
-        typed = dataclasses.is_dataclass(schema)
-        declared = {f.name for f in dataclasses.fields(schema)} if typed else set()
+        schema = declared_keys(node)
         for name in node:
-            path = f"{key}.{name}" if key else str(name)
-            if typed and name not in declared:
+            path = f"{key}.{name!s}" if key else str(name)
+            if schema is not None and name not in schema[1]:
                 raise UserError(
-                    f"{path}: unknown key ({schema.__name__} has no {name!r}); "  # type: ignore[union-attr]
+                    f"{path}: unknown key ({schema[0]} has no {name!r}); "
                     "a '+' or '++' override adds a key that troop never reads"
                 )
             check_known_keys(node[name], path)  # None for an unset optional section
     elif isinstance(node, ListConfig):
         for i, item in enumerate(node):
             check_known_keys(item, f"{key}[{i}]")
+
+
+def declared_keys(node: DictConfig) -> tuple[str, set[str]] | None:
+    """The name and the keys of `node`'s dataclass schema; None for an untyped node."""
+    schema = OmegaConf.get_type(node)
+    if schema is None or not dataclasses.is_dataclass(schema):
+        return None
+    return schema.__name__, {f.name for f in dataclasses.fields(schema)}
 
 
 def load_config(cfg: DictConfig) -> Config:

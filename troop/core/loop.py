@@ -77,7 +77,7 @@ def min_separation(positions: np.ndarray) -> float:
     if len(positions) < 2:
         return float("inf")
     distances, _ = cKDTree(positions).query(positions, k=2)
-    return float(distances[:, 1].min())
+    return float(np.asarray(distances)[:, 1].min())  # asarray: no copy, types the array
 
 
 def simulate(

@@ -49,7 +49,7 @@ def peaks_on_contour(
     affine[:, dims] = np.log(weights) - (np.einsum("kj,kj->k", d, d) + radius**2) * inv_v2
     lowest = affine[:, dims] - np.hypot.reduce(affine[:, :dims], axis=1)
     floor = bool(np.any(lowest < EXPONENT_FLOOR))
-    basis = np.vstack([directions.T, np.ones(len(directions))]).astype(dtype)
+    basis: np.ndarray = np.vstack([directions.T, np.ones(len(directions))]).astype(dtype)
     affine = affine.astype(dtype)
     starts = np.flatnonzero(np.diff(owner, prepend=-1))  # first peak of each owner
     rows = owner[starts]

@@ -106,8 +106,8 @@ def place_obstacles(
             )
         tries += 1
         centre = rng.uniform(region.lower, region.upper)
-        weight = rng.uniform(*config.weight_range)
-        width = rng.uniform(*config.width_range)
+        weight = rng.uniform(config.weight_range[0], config.weight_range[1])
+        width = rng.uniform(config.width_range[0], config.width_range[1])
         if np.any(
             np.linalg.norm(keep_clear - centre, axis=1) < core_radius * width + config.clearance
         ):

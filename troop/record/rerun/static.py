@@ -3,6 +3,8 @@ obstacles, goals), the styles of what is sent per step, and the run's status."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import rerun as rr
 
@@ -163,6 +165,7 @@ def log_status(stream: rr.RecordingStream, header: RunHeader, outcome: RunOutcom
     """The status text and property: incomplete until the recorder closes with an outcome."""
     text = rr.TextDocument(status_text(header, outcome), media_type="text/markdown")
     stream.log("/run/status", text, static=True)
+    values: dict[str, Any]  # AnyValues' keyword arguments
     if outcome is None:
         values = {"status": INCOMPLETE, "steps": -1, "reason": "running"}
     else:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from typing import Final
+
 import numpy as np
 
 from troop.log_contract import GROUP_COLOURS
 from troop.record.recorder import RunHeader, RunOutcome
 
-MAP_COLORMAP = "magma"  # black where M_p is 0: group colours stand out
+MAP_COLORMAP: Final = "magma"  # black where M_p is 0: group colours stand out
 TERM_COLOURS = {
     "goal": (44, 160, 44),
     "obstacle": (214, 39, 40),
