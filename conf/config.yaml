@@ -9,6 +9,8 @@ defaults:
 seed: 0  # one seed drives every random stream (obstacles, speeds, perturbation, layout)
 
 hydra:
+  job:
+    name: run  # the job's log is run.log (the task function lives in troop.app.cli)
   run:
     dir: outputs/runs/${scenario.name}/seed=${seed}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

@@ -3,7 +3,7 @@ closed, the log (`run.mcap`, the source of truth) last, and marked complete or i
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from contextlib import ExitStack
 
 from troop.app.signals import interrupts_held
@@ -15,11 +15,12 @@ from troop.record.recorder import Recorder, RunHeader, RunOutcome
 
 def record_run(
     steps: Iterable[StepRecord],
-    header: RunHeader,
+    header: Callable[[], RunHeader],
     recorders: Sequence[Recorder],
     log: Recorder | None = None,
 ) -> tuple[RunTally, RunOutcome]:
-    """Start `recorders` in order, then `log`; feed them every step; close them all.
+    """Start `recorders` in order, then `log`, with the run's header (made by `header`, once,
+    if there is any recorder); feed them every step; close them all.
 
     Closing goes through exit stacks: `log` is closed after every other recorder, also when
     one of them (or the run) raised. An exception or Ctrl-C closes everything as incomplete and
@@ -27,7 +28,7 @@ def record_run(
     """
     tally = RunTally()
     outcome = [RunOutcome(complete=False, steps=0, reason="not started")]
-    started = [*recorders, *([log] if log is not None else [])]
+    every = [*recorders, *([log] if log is not None else [])]
 
     def close(recorder: Recorder) -> None:
         with interrupts_held():
@@ -35,13 +36,15 @@ def record_run(
 
     with ExitStack() as last, ExitStack() as first:
         try:
-            with interrupts_held():  # a Ctrl-C now arrives once all are open, and closes them
-                for recorder in started:
-                    recorder.start(header)
-                    (last if recorder is log else first).callback(close, recorder)
+            if every:
+                with interrupts_held():  # a Ctrl-C now arrives once all are open: it closes them
+                    shared = header()
+                    for recorder in every:
+                        recorder.start(shared)
+                        (last if recorder is log else first).callback(close, recorder)
             for step in steps:
                 with interrupts_held():
-                    for recorder in started:
+                    for recorder in every:
                         recorder.record(step)
                 tally.add(step)
         except BaseException as error:

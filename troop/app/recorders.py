@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 
-from troop.config.rules import check_vehicle_indices
 from troop.config.schema import Config, CostsConfig, CostSelection, RecordConfig, Viewer
 from troop.core.planners.base import Planner
 from troop.core.state import Scenario
@@ -33,7 +32,6 @@ def make_header(
     config: Config, scenario: Scenario, planner: Planner, resolved: dict[str, Any], rid: str
 ) -> RunHeader:
     """The run's static header, built once for every recorder (the map M_p sampled once)."""
-    check_vehicle_indices(config.record.costs.listed, scenario.n_vehicles)
     workspace = scenario.world.workspace
     points, size = map_grid(workspace, config.record.map_cells)
     field = planner.obstacle_field(points, scenario.world.obstacles).astype(np.float32)

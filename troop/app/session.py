@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 from omegaconf import DictConfig
@@ -26,6 +27,7 @@ from troop.app.recorders import (
 )
 from troop.app.report import describe, write_timing
 from troop.atomic import write_json
+from troop.config.rules import check_vehicle_indices
 from troop.core.loop import RunTally, simulate
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
@@ -42,16 +44,21 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
     scenario = build_scenario(config.scenario, config.seed)
     planner = make_planner(config.planner)
     resolved = resolved_config(cfg)
-    rid = recording_id(scenario.name, config.seed, resolved)
-    header = make_header(config, scenario, planner, resolved, rid)
-    out_dir.mkdir(parents=True, exist_ok=True)
     record = config.record
+    check_vehicle_indices(record.costs.listed, scenario.n_vehicles)
+    rid = recording_id(scenario.name, config.seed, resolved)
+    out_dir.mkdir(parents=True, exist_ok=True)
     with claimed_outputs(out_dir, wanted_files(record)):
         recorders = rerun_recorder(record, out_dir)
         if not quiet and sys.stderr.isatty():
             recorders.append(ProgressLine())
         steps = simulate(scenario, planner, stream(config.seed, "perturbation"))
-        tally, outcome = record_run(steps, header, recorders, mcap_recorder(record, out_dir))
+        tally, outcome = record_run(
+            steps,
+            partial(make_header, config, scenario, planner, resolved, rid),
+            recorders,
+            mcap_recorder(record, out_dir),
+        )
     write_timing(out_dir / TIMING_FILE, tally)
     if not quiet:
         log.info(describe(tally, outcome))
