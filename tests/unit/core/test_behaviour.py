@@ -1,4 +1,4 @@
-"""troop.behaviour: the artificial perturbation (Steps 13-14) and the safe-distance shift."""
+"""troop.core.behaviour: the artificial perturbation (Steps 13-14) and the safe-distance shift."""
 
 from __future__ import annotations
 
@@ -6,15 +6,17 @@ import math
 
 import numpy as np
 import pytest
-from troop.behaviour import draw_perturbation, safe_distance_shift
 
-from troop.config import PerturbationConfig, PerturbationSide
+from troop.config.schema import PerturbationConfig, PerturbationSide
+from troop.core.behaviour import draw_perturbation, safe_distance_shift
 
 DRAWS = 4000
 STEPS = np.array([0.1, 0.2, 0.15, 1.0, 10.0])
 
 
-def many_draws(side: PerturbationSide, fraction: float, seed: int = 5):
+def many_draws(
+    side: PerturbationSide, fraction: float, seed: int = 5
+) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     config = PerturbationConfig(enabled=True, fraction=fraction, side=side)
     draws = [draw_perturbation(rng, STEPS, config) for _ in range(DRAWS)]

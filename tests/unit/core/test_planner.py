@@ -1,23 +1,32 @@
-"""troop.planner: contour sampling, the goal / obstacle / neighbour terms and the choice."""
+"""troop.core.planners: contour sampling, the goal / obstacle / neighbour terms and the choice."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
-from troop.planner import (
-    CostTerms,
+
+from troop.config.schema import (
+    ContourPlannerConfig,
+    GoalCost,
+    ObstacleCombine,
+    PerturbationConfig,
+    PerturbationSide,
+)
+from troop.core.geometry import unit_vectors
+from troop.core.planners import make_planner
+from troop.core.planners.base import CostTerms, Plan
+from troop.core.planners.contour import (
+    ContourPlanner,
     contour_angles,
     contour_costs,
     goal_cost,
     neighbour_cost,
     sample_contour,
-    unit_vectors,
 )
-from troop.world import Obstacles
-
-from troop.config import GoalCost, ObstacleCombine, PerturbationConfig, PlannerConfig
+from troop.core.world import Obstacles
 
 # --- contour ---------------------------------------------------------------------------------
 
@@ -103,7 +112,14 @@ def neighbour_rtol(radius: float, width: float, cutoff: float, terms: int = 1) -
     return ((2.0 * radius / width + cutoff) ** 2 + 1.0) * 2.0**-23 + terms * 2.0**-24
 
 
-def brute_neighbour_cost(positions, predicted, n, radius, width, reach=math.inf):
+def brute_neighbour_cost(
+    positions: list[list[float]],
+    predicted: list[list[float]],
+    n: int,
+    radius: float,
+    width: float,
+    reach: float = math.inf,
+) -> list[list[float]]:
     """Double loop over every vehicle i and every OTHER vehicle j (plain math)."""
     m = len(positions)
     cost = [[0.0] * n for _ in range(m)]
@@ -211,24 +227,27 @@ def test_neighbour_cost_coincident_vehicles_each_see_all_the_others():
 # --- contour_costs ---------------------------------------------------------------------------
 
 
-def planner(**overrides) -> PlannerConfig:
-    base = {
+def planner(**overrides: Any) -> ContourPlannerConfig:
+    base: dict[str, Any] = {
         "n_directions": 12,
         "contour_radius": 1.0,
         "w_obstacle": 2.0,
         "obstacle_combine": ObstacleCombine.sum,
+        "obstacle_cutoff": 4.0,
         "w_goal": 3.0,
         "goal_cost": GoalCost.distance,
         "w_neighbour": 5.0,
         "neighbour_width": 0.7,
         "neighbour_cutoff": 4.0,
-        "perturbation": PerturbationConfig(enabled=False),
+        "perturbation": PerturbationConfig(
+            enabled=False, fraction=0.1, side=PerturbationSide.one_sided
+        ),
     }
     base.update(overrides)
-    return PlannerConfig(**base)
+    return ContourPlannerConfig(**base)
 
 
-def world() -> tuple[Obstacles, list]:
+def world() -> tuple[Obstacles, list[tuple[tuple[float, float], float, float]]]:
     spec = [((0.0, 2.0), 4.0, 1.0), ((-1.5, -0.5), 6.0, 1.8), ((2.0, 0.5), 1.5, 0.6)]
     obs = Obstacles(
         np.array([s[0] for s in spec]),
@@ -348,3 +367,44 @@ def test_chosen_is_the_argmin_with_ties_to_the_lowest_index():
     zeros = np.zeros_like(composite)
     terms = CostTerms(goal=zeros, obstacle=zeros, neighbour=zeros, composite=composite)
     assert terms.chosen.tolist() == [1, 0, 2, 3, 0]
+
+
+# --- the planner interface -------------------------------------------------------------------
+
+
+def test_contour_planner_heads_for_the_cheapest_contour_point():
+    obs, spec = world()
+    config = planner()
+    positions = np.array([[0.3, 0.1], [1.0, -1.0], [-0.5, 0.8]])
+    predicted = positions + 0.05
+    targets = np.array([[4.0, 4.0], [-3.0, 2.0], [0.0, -5.0]])
+    contour = make_planner(config)
+    assert isinstance(contour, ContourPlanner)
+    assert contour.perturbation is config.perturbation
+    assert contour.contour.radius == config.contour_radius
+    np.testing.assert_array_equal(contour.contour.angles, contour_angles(config.n_directions))
+    plan = contour.plan(positions, predicted, targets, obs)
+    assert isinstance(plan, Plan)
+    expected = contour_costs(positions, predicted, targets, obs, config)
+    for term in ("goal", "obstacle", "neighbour", "composite"):
+        np.testing.assert_array_equal(getattr(plan.costs, term), getattr(expected, term))
+    step = 2.0 * math.pi / config.n_directions
+    assert plan.headings.tolist() == pytest.approx([step * m for m in expected.chosen.tolist()])
+    # the three vehicles do not all pick the same direction: the test tells them apart
+    assert len(set(expected.chosen.tolist())) > 1
+    # obstacle_field is the unweighted M_p of the planner's combination (w_obstacle = 2 here)
+    points = np.array([[0.0, 2.0], [-1.5, -0.5], [5.0, 5.0]])
+    field = contour.obstacle_field(points, obs)
+    peaks = [
+        [c * math.exp(-((x - cx) ** 2 + (y - cy) ** 2) / v**2) for (cx, cy), c, v in spec]
+        for x, y in points.tolist()
+    ]
+    assert field.tolist() == pytest.approx([sum(p) for p in peaks], rel=1e-12)
+
+
+def test_make_planner_refuses_a_schema_no_planner_implements():
+    class Unknown(ContourPlannerConfig):
+        pass
+
+    with pytest.raises(TypeError, match="no planner implements Unknown"):
+        make_planner(Unknown(**vars(planner())))

@@ -1,17 +1,19 @@
-"""troop.world: eq. (12) obstacle map (sum and max), grid, workspace, core distances."""
+"""troop.core.world: eq. (12) obstacle map (sum and max), grid, workspace, core distances."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
-from troop.world import Obstacles, Workspace, core_distances, map_grid, obstacle_map
+from numpy.typing import ArrayLike
 
-from troop.config import ObstacleCombine
+from troop.config.schema import ObstacleCombine
+from troop.core.world import Obstacles, Workspace, World, core_distances, map_grid, obstacle_map
 
 
-def obstacles(centres, weights, widths) -> Obstacles:
+def obstacles(centres: ArrayLike, weights: ArrayLike, widths: ArrayLike) -> Obstacles:
     return Obstacles(
         np.asarray(centres, dtype=float).reshape(-1, 2),
         np.asarray(weights, dtype=float),
@@ -19,7 +21,13 @@ def obstacles(centres, weights, widths) -> Obstacles:
     )
 
 
-def reference_map(point, centres, weights, widths, combine: str) -> float:
+def reference_map(
+    point: Sequence[float],
+    centres: Sequence[Sequence[float]],
+    weights: Sequence[float],
+    widths: Sequence[float],
+    combine: str,
+) -> float:
     """eq. (12) (sum) or Passino's largest peak (max), with plain math."""
     peaks = [
         c * math.exp(-((point[0] - cx) ** 2 + (point[1] - cy) ** 2) / v**2)
@@ -169,3 +177,13 @@ def test_core_distances_in_units_of_width():
     assert got.shape == (3, 2)
     # (3,0): 3/2 and 4/0.5; (0,0): 0 and 5/0.5; (3,4): 5/2 and 0
     np.testing.assert_allclose(got, [[1.5, 8.0], [0.0, 10.0], [2.5, 0.0]], rtol=1e-12)
+
+
+# --- World -----------------------------------------------------------------------------------
+
+
+def test_a_static_world_faces_the_same_obstacles_at_every_step():
+    held = obstacles([[1.0, 2.0], [-3.0, 0.5]], [2.0, 4.0], [1.0, 0.5])
+    world = World(Workspace(np.array([-5.0, -5.0]), np.array([5.0, 5.0])), held)
+    for k in (0, 1, 17, 10_000):
+        assert world.obstacles_at(k) is held

@@ -1,14 +1,15 @@
-"""The numpy protobuf encoder against the protobuf library's own parser and encoder."""
+"""troop.record.mcap.wire: the numpy protobuf encoder (and the pose and cost messages built
+with it) against the protobuf library's own parser and encoder."""
 
 import numpy as np
 from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 from google.protobuf.timestamp_pb2 import Timestamp
-from troop.planner import CostTerms
-from troop.record.cost_schema import CostVectors
-from troop.record.mcap_log import cost_bytes, pose_bytes
-from troop.recorder import StepRecord
 
-from troop.record import wire
+from troop.core.planners.base import CostTerms
+from troop.core.state import StepRecord, TroopState
+from troop.record.mcap import wire
+from troop.record.mcap.messages import cost_bytes, pose_bytes
+from troop.record.mcap.schema import CostVectors
 
 
 def test_varint_matches_the_protobuf_examples():
@@ -24,7 +25,9 @@ def step_record(m: int, n: int, rng: np.random.Generator) -> StepRecord:
     costs = CostTerms(*terms, terms[0] + terms[1] + terms[2])
     headings = rng.uniform(-np.pi, np.pi, m)
     arrived = rng.random(m) < 0.5
-    return StepRecord(7, rng.normal(size=(m, 2)) * 10, headings, arrived, costs, 1.0)
+    positions = rng.normal(size=(m, 2)) * 10
+    state = TroopState(positions, np.zeros((m, 2)), headings, arrived, np.full(m, -1))
+    return StepRecord(7, state, costs, 1.0, 0.0)
 
 
 def test_poses_decode_to_the_positions_and_headings():
@@ -63,6 +66,7 @@ def test_cost_vectors_decode_to_float32_terms():
         for i, vehicle in enumerate(message.vehicles):
             assert vehicle.vehicle == i
             c = step.costs
+            assert c is not None
             for name in ("goal", "obstacle", "neighbour", "composite"):
                 expected = getattr(c, name)[i].astype(np.float32)
                 assert np.array_equal(np.array(getattr(vehicle, name), np.float32), expected)
@@ -73,6 +77,7 @@ def test_cost_vectors_decode_to_float32_terms():
 def test_cost_vectors_of_selected_vehicles_carry_their_index():
     step = step_record(6, 16, np.random.default_rng(4))
     message = CostVectors.FromString(cost_bytes(Timestamp(), step, np.array([1, 4])))
+    assert step.costs is not None
     assert [v.vehicle for v in message.vehicles] == [1, 4]
     for vehicle in message.vehicles:
         expected = step.costs.composite[vehicle.vehicle].astype(np.float32)

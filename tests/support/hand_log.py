@@ -1,0 +1,142 @@
+"""Hand-made scenarios and run logs: known poses written with the project's own MCAP recorder
+(`troop.record.mcap.recorder.McapRecorder`), for tests whose answers are worked out by hand."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.writer import Writer
+
+from troop.config.schema import ClampAt, ObstacleCombine
+from troop.core.planners.base import Contour, CostTerms
+from troop.core.planners.contour import contour_angles
+from troop.core.state import Scenario, StepRecord, TroopState
+from troop.core.world import Obstacles, Workspace, World, map_grid, obstacle_map
+from troop.log_contract import LOG_FILE
+from troop.record.mcap.recorder import McapRecorder
+from troop.record.recorder import ObstacleMap, RunHeader, RunOutcome
+
+N = 8  # contour points of the hand-made logs
+CONFIG: dict[str, Any] = {  # the resolved config they log (what world_metadata reads)
+    "seed": 0,
+    "scenario": {"name": "hand"},
+    "planner": {
+        "n_directions": N,
+        "contour_radius": 1.0,
+        "w_obstacle": 1.0,
+        "obstacle_combine": "sum",
+        "obstacle_cutoff": None,
+        "w_goal": 1.0,
+        "goal_cost": "distance",
+        "w_neighbour": 1.0,
+        "neighbour_width": 0.5,
+        "neighbour_cutoff": 4.0,
+    },
+}
+NO_OBSTACLES = Obstacles(np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+WORKSPACE = Workspace(np.array([-20.0, -20.0]), np.array([20.0, 20.0]))
+
+
+def hand_scenario(starts: np.ndarray, targets: np.ndarray, obstacles: Obstacles) -> Scenario:
+    """Vehicle i heads for its own goal targets[i] (group i); unit steps, tolerance 0.5,
+    radius 0.25, safe distance 0.8, core 1 width, in the box [-20, 20]^2."""
+    m = len(starts)
+    return Scenario(
+        name="hand",
+        world=World(WORKSPACE, obstacles),
+        goals=targets.copy(),
+        starts=starts,
+        targets=targets,
+        vehicle_goal=np.arange(m),
+        vehicle_group=np.arange(m),
+        steps=np.full(m, 1.0),
+        vehicle_radius=0.25,
+        safe_distance=0.8,
+        goal_tolerance=0.5,
+        core_radius=1.0,
+        max_steps=100,
+        dt=0.1,
+        clamp_at=ClampAt.end,
+    )
+
+
+def hand_header(
+    scenario: Scenario, config: dict[str, Any], map_cells: int, recording_id: str = "hand"
+) -> RunHeader:
+    """The header of a hand-made run: every vehicle's costs, M_p (sum) on a map_cells grid."""
+    planner = config["planner"]
+    workspace = scenario.world.workspace
+    points, size = map_grid(workspace, map_cells)
+    field = obstacle_map(points, scenario.world.obstacles, ObstacleCombine.sum)
+    return RunHeader(
+        scenario=scenario,
+        contour=Contour(contour_angles(planner["n_directions"]), planner["contour_radius"]),
+        obstacle_map=ObstacleMap(field.astype(np.float32), workspace.lower, size),
+        config=config,
+        cost_vehicles=np.arange(scenario.n_vehicles),
+        recording_id=recording_id,
+    )
+
+
+def step_record(
+    k: int,
+    positions: np.ndarray,
+    headings: np.ndarray | None = None,
+    costs: CostTerms | None = None,
+) -> StepRecord:
+    """Pose k of a hand-made run: nobody has arrived (as far as the recorder is told)."""
+    m = len(positions)
+    state = TroopState(
+        positions=positions,
+        displacement=np.zeros_like(positions),
+        headings=np.zeros(m) if headings is None else headings,
+        arrived=np.zeros(m, dtype=bool),
+        arrival_step=np.full(m, -1),
+    )
+    return StepRecord(k, state, costs, math.inf, 0.0)
+
+
+def write_log(
+    folder: Path,
+    scenario: Scenario,
+    poses: np.ndarray,
+    complete: bool = True,
+    overrides: list[str] | None = None,
+    config: dict[str, Any] | None = None,
+    headings: np.ndarray | None = None,
+    map_cells: int = 8,
+) -> Path:
+    """Write (K+1, m, 2) `poses` (and (K+1, m) `headings`) as `folder`/run.mcap; the costs of
+    every step are composite = m_index, split 0.5 / 0.25 / 0.25 into the three terms (so the
+    chosen direction is 0). With `overrides`, also the sweep job's .hydra/overrides.yaml."""
+    folder.mkdir(parents=True, exist_ok=True)
+    m = poses.shape[1]
+    config = config or CONFIG
+    recorder = McapRecorder(folder / LOG_FILE)
+    recorder.start(hand_header(scenario, config, map_cells))
+    n = config["planner"]["n_directions"]
+    composite = np.tile(np.arange(n, dtype=float), (m, 1))
+    costs = CostTerms(composite * 0.5, composite * 0.25, composite * 0.25, composite)
+    for k, positions in enumerate(poses):
+        last = k == len(poses) - 1
+        turn = None if headings is None else headings[k]
+        recorder.record(step_record(k, positions, turn, None if last else costs))
+    recorder.close(RunOutcome(complete, len(poses) - 1, "max_steps" if complete else "Boom"))
+    if overrides is not None:
+        (folder / ".hydra").mkdir()
+        (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in overrides))
+    return folder
+
+
+def foreign_mcap(path: Path) -> None:
+    """A valid MCAP file that is not a troop run log."""
+    with path.open("wb") as file:
+        writer = Writer(file)
+        writer.start()
+        schema = writer.register_schema("x", "jsonschema", b"{}")
+        channel = writer.register_channel("/chatter", "json", schema)
+        writer.add_message(channel, log_time=1, data=b"{}", publish_time=1)
+        writer.finish()

@@ -1,0 +1,134 @@
+"""Runs made in-process for the tests, with the app's own pieces: the shipped configs composed
+by Hydra, the run's header (`troop.app.recorders.make_header`) and the recorder lifecycle
+(`troop.app.lifecycle.record_run`), as `troop.app.session.run` does it, without the CLI."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from hydra import compose, initialize_config_module
+from hydra.core.global_hydra import GlobalHydra
+
+from troop.app.configs import load_config, resolved_config
+from troop.app.lifecycle import record_run
+from troop.app.recorders import make_header
+from troop.config.schema import Config, PlannerConfig
+from troop.core.loop import RunTally, simulate
+from troop.core.planners import make_planner
+from troop.core.planners.base import CostTerms
+from troop.core.scenario import build_scenario
+from troop.core.seeding import stream
+from troop.core.state import Scenario, StepRecord
+from troop.log_contract import LOG_FILE, RECORDING_FILE
+from troop.record.mcap.recorder import McapRecorder
+from troop.record.recorder import Recorder, RunHeader, RunOutcome
+
+
+def composed(*overrides: str) -> tuple[Config, dict[str, Any]]:
+    """The checked Config of `python -m troop.run OVERRIDES...` and its resolved form (what the
+    log holds as troop.config)."""
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module(version_base="1.3", config_module="troop.conf"):
+            cfg = compose("config", overrides=list(overrides))
+    finally:
+        GlobalHydra.instance().clear()
+    return load_config(cfg), resolved_config(cfg)
+
+
+def simulated(
+    scenario: Scenario, planner: PlannerConfig, seed: int
+) -> tuple[RunTally, np.ndarray, list[StepRecord]]:
+    """Simulate `scenario` with `planner` and the seed's perturbation stream, in memory: the
+    tally, the (K+1, m, 2) positions and every record the loop handed out."""
+    tally = RunTally()
+    records = []
+    for record in simulate(scenario, make_planner(planner), stream(seed, "perturbation")):
+        tally.add(record)
+        records.append(record)
+    return tally, np.stack([record.positions for record in records]), records
+
+
+@dataclass
+class Kept:
+    """A recorder that keeps everything it is handed: the header, every step, the outcome."""
+
+    path: Path | None = None
+    header: RunHeader | None = None
+    steps: list[StepRecord] = field(default_factory=list)
+    outcome: RunOutcome | None = None
+
+    def start(self, header: RunHeader) -> None:
+        self.header = header
+
+    def record(self, step: StepRecord) -> None:
+        self.steps.append(step)
+
+    def close(self, outcome: RunOutcome) -> None:
+        self.outcome = outcome
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(K+1, m, 2) the poses handed out, k = 0..K."""
+        return np.stack([step.positions for step in self.steps])
+
+    @property
+    def arrived(self) -> np.ndarray:
+        """(K+1, m) the arrival flags handed out."""
+        return np.stack([step.arrived for step in self.steps])
+
+    @property
+    def costs(self) -> list[CostTerms]:
+        """The cost terms of steps k = 0..K-1 (none at the final pose)."""
+        return [step.costs for step in self.steps if step.costs is not None]
+
+
+@dataclass
+class Run:
+    """A run recorded in-process, with what the loop handed out (`kept`)."""
+
+    config: Config
+    scenario: Scenario
+    header: RunHeader
+    kept: Kept
+    tally: RunTally
+    outcome: RunOutcome
+    folder: Path | None
+
+
+def record(
+    config: Config,
+    resolved: dict[str, Any],
+    folder: Path | None = None,
+    *,
+    rrd: bool = False,
+    mcap: bool = False,
+    also: Sequence[Recorder] = (),
+    recording_id: str = "test",
+) -> Run:
+    """Run `config` and record it: run.rrd (`rrd`) and/or run.mcap (`mcap`, the log, closed
+    last) into `folder`, then the recorders in `also`, then a `Kept` recorder."""
+    scenario = build_scenario(config.scenario, config.seed)
+    planner = make_planner(config.planner)
+    header = make_header(config, scenario, planner, resolved, recording_id)
+    recorders: list[Recorder] = []
+    if rrd:
+        from troop.record.rerun.recorder import RerunRecorder
+
+        assert folder is not None
+        recorders.append(RerunRecorder(config.record, folder / RECORDING_FILE))
+    kept = Kept()
+    recorders += [*also, kept]
+    log = None
+    if mcap:
+        assert folder is not None
+        log = McapRecorder(folder / LOG_FILE)
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+    steps = simulate(scenario, planner, stream(config.seed, "perturbation"))
+    tally, outcome = record_run(steps, lambda: header, recorders, log)
+    return Run(config, scenario, header, kept, tally, outcome, folder)
