@@ -1,6 +1,10 @@
 """The figures stage end to end: real runs through `python -m troop.run`, then the real
 `python -m pipelines.figures` on them, both in subprocesses; the sweep figure from a hand-built
 aggregate table. PNGs are read back with matplotlib.
+
+LEFTOVER for the end-to-end suite (tests/e2e/): only the subprocess/CLI tests are left here. The
+in-process figure tests moved to tests/unit/pipelines/ (test_paper_figures.py: every figure
+function on real logs; test_sweep_figure.py: the summaries and the sweep figure).
 """
 
 from __future__ import annotations
@@ -11,13 +15,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 from matplotlib.image import imread
-from scipy import stats
-
-from pipelines.figures import complete_rows, summarise, wilson
 
 RUNS = {
     "two_groups": ("scenario=two_groups", "scenario.max_steps=40", "record.rrd=false"),
@@ -196,37 +196,6 @@ def table(tmp_path: Path) -> Path:
     path.parent.mkdir()
     sweep_table().to_parquet(path, index=False)
     return path
-
-
-def test_rate_with_wilson_interval_ignores_failed_runs() -> None:
-    table = sweep_table()
-    rows, boolean = complete_rows(table, "success", "planner.n_directions", Path("t"))
-    assert boolean
-    summary = summarise(rows, "success", "planner.n_directions", boolean)
-    assert list(summary.index) == [8, 72]
-    assert list(summary["n"]) == [5, 5]
-    assert summary["mean"].tolist() == [0.4, 1.0]
-    # Wilson 95% interval of 2 of 5, by hand: centre (p + z^2/2n) / (1 + z^2/n)
-    z = stats.norm.ppf(0.975)
-    p, n = 0.4, 5
-    centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
-    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
-    assert summary["low"].iloc[0] == pytest.approx(centre - half)
-    assert summary["high"].iloc[0] == pytest.approx(centre + half)
-    assert summary["high"].iloc[1] == pytest.approx(1.0)  # 5 of 5: the upper end is 1
-    low, high = wilson(np.array([0.0]), np.array([10.0]))
-    assert low[0] == pytest.approx(0.0, abs=1e-12) and high[0] == pytest.approx(0.2775, abs=1e-4)
-
-
-def test_mean_with_t_interval() -> None:
-    rows, boolean = complete_rows(sweep_table(), "makespan", "planner.n_directions", Path("t"))
-    assert not boolean
-    summary = summarise(rows, "makespan", "planner.n_directions", boolean)
-    values = 100 + 10 * np.arange(5) + 8.0
-    half = stats.t.ppf(0.975, 4) * values.std(ddof=1) / np.sqrt(5)
-    assert summary["mean"].iloc[0] == pytest.approx(values.mean())
-    assert summary["low"].iloc[0] == pytest.approx(values.mean() - half)
-    assert summary["high"].iloc[0] == pytest.approx(values.mean() + half)
 
 
 def test_sweep_figure_cli(table: Path) -> None:

@@ -1,100 +1,23 @@
-"""Pipeline stages on logs written by the project's own MCAP writer: read, metrics, aggregate."""
+"""Pipeline stages on logs written by the project's own MCAP writer: read, metrics, aggregate,
+and the intervals they report. (The stage commands themselves are end-to-end tests.)"""
 
 from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from mcap.reader import make_reader
-from mcap.writer import Writer
-from mcap_protobuf.decoder import DecoderFactory
-from troop.planner import CostTerms
-from troop.record.mcap_log import McapRecorder
-from troop.recorder import RunOutcome, StepRecord
-from troop.simulation import Scenario
-from troop.world import Obstacles, Workspace
+from support.hand_log import CONFIG, NO_OBSTACLES, N, foreign_mcap, hand_scenario, write_log
+from support.mcap_log import read_log
 
-from pipelines.aggregate import wilson
+from pipelines.aggregate import main as aggregate_main
 from pipelines.metrics import StuckRule, metrics
 from pipelines.read import LogError, read_run
-from troop.config import ClampAt
-
-N = 8
-CONFIG = {
-    "seed": 0,
-    "scenario": {"name": "hand"},
-    "planner": {
-        "n_directions": N,
-        "contour_radius": 1.0,
-        "w_obstacle": 1.0,
-        "obstacle_combine": "sum",
-        "obstacle_cutoff": None,
-        "w_goal": 1.0,
-        "goal_cost": "distance",
-        "w_neighbour": 1.0,
-        "neighbour_width": 0.5,
-        "neighbour_cutoff": 4.0,
-    },
-}
-
-
-def hand_scenario(starts: np.ndarray, targets: np.ndarray, obstacles: Obstacles) -> Scenario:
-    m = len(starts)
-    return Scenario(
-        name="hand",
-        workspace=Workspace(np.array([-20.0, -20.0]), np.array([20.0, 20.0])),
-        obstacles=obstacles,
-        goals=targets.copy(),
-        starts=starts,
-        targets=targets,
-        vehicle_goal=np.arange(m),
-        vehicle_group=np.arange(m),
-        steps=np.full(m, 1.0),
-        vehicle_radius=0.25,
-        safe_distance=0.8,
-        goal_tolerance=0.5,
-        core_radius=1.0,
-        max_steps=100,
-        dt=0.1,
-        clamp_at=ClampAt.end,
-    )
-
-
-def write_log(
-    folder: Path,
-    scenario: Scenario,
-    poses: np.ndarray,
-    complete: bool = True,
-    overrides: list[str] | None = None,
-    config: dict | None = None,
-) -> Path:
-    """Write (K+1, m, 2) `poses` as a run log with the project's MCAP recorder."""
-    folder.mkdir(parents=True, exist_ok=True)
-    m = poses.shape[1]
-    config = config or CONFIG
-    recorder = McapRecorder(folder / "run.mcap", scenario, config, np.arange(m), map_cells=8)
-    n = config["planner"]["n_directions"]
-    composite = np.tile(np.arange(n, dtype=float), (m, 1))
-    costs = CostTerms(composite * 0.5, composite * 0.25, composite * 0.25, composite)
-    for k, positions in enumerate(poses):
-        last = k == len(poses) - 1
-        costs_k = None if last else costs
-        record = StepRecord(k, positions, np.zeros(m), np.zeros(m, bool), costs_k, math.inf)
-        recorder.record(record)
-    recorder.close(RunOutcome(complete, len(poses) - 1, "max_steps" if complete else "Boom"))
-    if overrides is not None:
-        (folder / ".hydra").mkdir()
-        (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in overrides))
-    return folder
-
-
-NO_OBSTACLES = Obstacles(np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+from pipelines.stats import mean_interval, t_half_width, wilson
+from troop.core.world import Obstacles
 
 
 @pytest.fixture()
@@ -115,6 +38,9 @@ def known_run(tmp_path: Path) -> Path:
         ]
     )
     return write_log(tmp_path / "known", scenario, poses)
+
+
+# --- metrics -----------------------------------------------------------------------------------
 
 
 def test_metrics_of_known_positions(known_run: Path) -> None:
@@ -158,43 +84,38 @@ def test_a_vehicle_entering_a_core_is_counted(tmp_path: Path) -> None:
 
 def test_mean_heading_change_wraps_angles(tmp_path: Path) -> None:
     scenario = hand_scenario(np.array([[0.0, 0.0]]), np.array([[9.0, 9.0]]), NO_OBSTACLES)
-    folder = tmp_path / "turns"
-    folder.mkdir()
-    recorder = McapRecorder(folder / "run.mcap", scenario, CONFIG, np.arange(1), map_cells=4)
-    headings = [3.0, -3.0, -3.0]  # a turn of 2 pi - 6 = 0.283 across the +-pi seam, then none
-    composite = np.zeros((1, N))
-    for k, heading in enumerate(headings):
-        costs = None if k == 2 else CostTerms(composite, composite, composite, composite)
-        recorder.record(
-            StepRecord(
-                k, np.array([[k, 0.0]]), np.array([heading]), np.zeros(1, bool), costs, math.inf
-            )
-        )
-    recorder.close(RunOutcome(True, 2, "max_steps"))
+    poses = np.array([[[0.0, 0.0]], [[1.0, 0.0]], [[2.0, 0.0]]])
+    # a turn of 2 pi - 6 = 0.283 across the +-pi seam, then none
+    headings = np.array([[3.0], [-3.0], [-3.0]])
+    folder = write_log(tmp_path / "turns", scenario, poses, headings=headings, map_cells=4)
     metrics(folder)
     change = pd.read_parquet(folder / "vehicles.parquet")["mean_heading_change"].iloc[0]
     assert change == pytest.approx((2 * math.pi - 6.0) / 2)
 
 
+# --- read ----------------------------------------------------------------------------------
+
+
 def test_read_matches_an_independent_decode(known_run: Path) -> None:
     log = read_run(known_run)
-    with (known_run / "run.mcap").open("rb") as file:
-        reader = make_reader(file, decoder_factories=[DecoderFactory()])
-        poses = [m for _, c, _, m in reader.iter_decoded_messages() if c.topic == "/vehicles/poses"]
-    with (known_run / "run.mcap").open("rb") as file:
-        reader = make_reader(file, decoder_factories=[DecoderFactory()])
-        costs = [m for _, c, _, m in reader.iter_decoded_messages() if c.topic == "/vehicles/costs"]
-    expected = np.array([[[p.position.x, p.position.y] for p in m.poses] for m in poses])
-    assert np.array_equal(log.positions, expected)
+    decoded = read_log(known_run / "run.mcap")
+    assert np.array_equal(log.positions, decoded.positions())
+    assert np.allclose(log.headings, decoded.headings())
     assert log.complete and log.steps == 4
-    for k, message in enumerate(costs):
-        for c, vehicle in enumerate(message.vehicles):
+    assert len(decoded.costs) == 4
+    for k, message in enumerate(decoded.costs):
+        assert len(message.decoded.vehicles) == 2
+        for c, vehicle in enumerate(message.decoded.vehicles):
             assert np.array_equal(
                 log.costs["composite"][k, c], np.array(vehicle.composite, np.float32)
             )
             assert log.chosen[k, c] == vehicle.chosen
+    for term in ("goal", "obstacle", "neighbour", "composite"):
+        assert np.array_equal(log.costs[term], decoded.term(term))
+    assert log.costs["composite"].shape == (4, 2, N)
     assert log.cost_vehicles.tolist() == [0, 1]
     assert log.obstacle_map.shape == (8, 8)
+    assert log.world == decoded.world and log.config == decoded.config == CONFIG
 
 
 def test_an_incomplete_run_reads_and_is_flagged(tmp_path: Path) -> None:
@@ -202,16 +123,6 @@ def test_an_incomplete_run_reads_and_is_flagged(tmp_path: Path) -> None:
     poses = np.array([[[0.0, 0.0]], [[1.0, 0.0]]])
     log = read_run(write_log(tmp_path / "cut", scenario, poses, complete=False))
     assert not log.complete and log.reason == "Boom"
-
-
-def foreign_mcap(path: Path) -> None:
-    with path.open("wb") as file:
-        writer = Writer(file)
-        writer.start()
-        schema = writer.register_schema("x", "jsonschema", b"{}")
-        channel = writer.register_channel("/chatter", "json", schema)
-        writer.add_message(channel, log_time=1, data=b"{}", publish_time=1)
-        writer.finish()
 
 
 @pytest.mark.parametrize("kind", ["missing", "truncated", "foreign", "not mcap", "corrupt"])
@@ -238,7 +149,12 @@ def test_bad_logs_raise_a_clear_error(kind: str, known_run: Path, tmp_path: Path
     assert expected.get(kind, "not an MCAP file") in str(error.value)
 
 
-def test_aggregate_a_mixed_folder(known_run: Path, tmp_path: Path) -> None:
+# --- aggregate ---------------------------------------------------------------------------------
+
+
+def test_aggregate_a_mixed_folder(
+    known_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     sweep = tmp_path / "sweep"
     scenario = hand_scenario(np.array([[0.0, 0.0]]), np.array([[3.0, 0.0]]), NO_OBSTACLES)
     walk = np.array([[[0.0, 0.0]], [[1.0, 0.0]], [[2.0, 0.0]], [[3.0, 0.0]]])
@@ -256,10 +172,8 @@ def test_aggregate_a_mixed_folder(known_run: Path, tmp_path: Path) -> None:
     (sweep / "4" / "run.mcap").write_bytes((known_run / "run.mcap").read_bytes()[:2000])
     (sweep / "5").mkdir()
     foreign_mcap(sweep / "5" / "run.mcap")
-    result = subprocess.run(
-        [sys.executable, "-m", "pipelines.aggregate", str(sweep)], capture_output=True, text=True
-    )
-    assert result.returncode == 0, result.stderr
+    assert aggregate_main([str(sweep)]) == 0
+    stdout = capsys.readouterr().out
     runs = pd.read_parquet(sweep / "runs.parquet")
     status = dict(zip(runs["run"].map(lambda r: Path(r).name), runs["status"], strict=True))
     assert status == {
@@ -272,7 +186,8 @@ def test_aggregate_a_mixed_folder(known_run: Path, tmp_path: Path) -> None:
     }
     reasons = dict(zip(runs["run"].map(lambda r: Path(r).name), runs["reason"], strict=True))
     assert "truncated" in reasons["4"] and "not a troop run" in reasons["5"]
-    assert "failed" in result.stdout and "incomplete" in result.stdout
+    assert "failed" in stdout and "incomplete" in stdout
+    assert stdout.startswith("6 runs: 3 complete, 3 settings\n")
     assert (
         runs.set_index(runs["run"].map(lambda r: Path(r).name)).loc["2", "planner.n_directions"]
         == 32
@@ -285,10 +200,24 @@ def test_aggregate_a_mixed_folder(known_run: Path, tmp_path: Path) -> None:
     assert (by16["runs"], by16["complete"]) == (2, 2)
     assert by16["all_arrived_rate"] == 0.5  # job 1 stopped one step short of its goal
     low, high = wilson(1, 2)
-    assert (by16["all_arrived_ci_low"], by16["all_arrived_ci_high"]) == pytest.approx((low, high))
+    assert (by16["all_arrived_ci_low"], by16["all_arrived_ci_high"]) == pytest.approx(
+        (float(low), float(high))
+    )
     by32 = summary.iloc[1]
     assert (by32["runs"], by32["complete"], by32["incomplete"]) == (2, 1, 1)
     assert (sweep / "summary.parquet").exists() and (sweep / "runs.csv").exists()
+
+
+def test_aggregate_of_nothing_is_a_clear_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert aggregate_main([str(tmp_path)]) == 1
+    error = capsys.readouterr().err
+    assert error.startswith("pipelines.aggregate: error: ") and "no run folders" in error
+    assert list(tmp_path.iterdir()) == []
+
+
+# --- the intervals -----------------------------------------------------------------------------
 
 
 def test_wilson_interval_matches_hand_values() -> None:
@@ -297,22 +226,20 @@ def test_wilson_interval_matches_hand_values() -> None:
     assert wilson(0, 10)[0] == pytest.approx(0.0, abs=1e-12)
 
 
-@pytest.mark.parametrize("stage", ["read", "metrics", "aggregate"])
-def test_stage_commands_fail_cleanly_on_a_missing_path(stage: str, tmp_path: Path) -> None:
-    result = subprocess.run(
-        [sys.executable, "-m", f"pipelines.{stage}", str(tmp_path / "nope")],
-        capture_output=True,
-        text=True,
-    )
-    assert result.returncode == 1
-    assert "Traceback" not in result.stderr
-    assert f"pipelines.{stage}: error:" in result.stderr and "nope" in result.stderr
-    assert list(tmp_path.iterdir()) == []
+def test_wilson_is_vectorised_and_nan_without_runs() -> None:
+    low, high = wilson(np.array([0.0, 95.0, 3.0]), np.array([10.0, 100.0, 0.0]))
+    assert low[:2].tolist() == pytest.approx([0.0, 0.8882], abs=1e-4)
+    assert high[:2].tolist() == pytest.approx([0.2775, 0.9785], abs=1e-4)
+    assert math.isnan(low[2]) and math.isnan(high[2])
 
 
-def test_stage_commands_have_help() -> None:
-    for stage in ("read", "metrics", "aggregate"):
-        result = subprocess.run(
-            [sys.executable, "-m", f"pipelines.{stage}", "--help"], capture_output=True, text=True
-        )
-        assert result.returncode == 0 and "usage:" in result.stdout
+def test_t_interval_matches_hand_values() -> None:
+    # t_{0.975, 4} = 2.776445: 5 values of standard deviation 1
+    assert float(t_half_width(1.0, 5)) == pytest.approx(2.776445 / math.sqrt(5), rel=1e-6)
+    assert math.isnan(float(t_half_width(1.0, 1)))
+    mean, std, low, high = mean_interval(np.array([1.0, 2.0, 3.0]))
+    assert (mean, std) == pytest.approx((2.0, 1.0))
+    assert (low, high) == pytest.approx((2.0 - 4.302653 / math.sqrt(3), 2.0 + 4.302653 / 3**0.5))
+    assert mean_interval(np.array([4.0]))[0] == 4.0
+    assert all(math.isnan(v) for v in mean_interval(np.array([4.0]))[1:])
+    assert all(math.isnan(v) for v in mean_interval(np.array([])))

@@ -1,163 +1,23 @@
-"""The figures stage end to end: real runs through `python -m troop.run`, then the real
-`python -m pipelines.figures` on them, both in subprocesses; the sweep figure from a hand-built
-aggregate table. PNGs are read back with matplotlib.
-"""
+"""pipelines.sweep_figure: a metric of an aggregate table against a swept parameter, from a
+hand-built table: the summaries (rates with 95% Wilson intervals, means with 95% t intervals,
+failed runs left out) and the figure drawn from them. (`python -m pipelines.figures --table`
+is an end-to-end test.)"""
 
 from __future__ import annotations
 
-import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from matplotlib.image import imread
+from matplotlib.axes import Axes
+from matplotlib.container import ErrorbarContainer
 from scipy import stats
 
-from pipelines.figures import complete_rows, summarise, wilson
+from pipelines.stats import wilson
+from pipelines.sweep_figure import TableError, complete_rows, summarise, sweep_figure
 
-RUNS = {
-    "two_groups": ("scenario=two_groups", "scenario.max_steps=40", "record.rrd=false"),
-    "passino": ("scenario=passino", "scenario.max_steps=60", "record.rrd=false"),
-}
-GOALS = {"two_groups": 2, "passino": 1}
-ERROR = "pipelines.figures: error: "
-
-
-def python(cwd: Path, *args: str | Path) -> subprocess.CompletedProcess[str]:
-    env = {k: v for k, v in os.environ.items() if k not in ("HYDRA_FULL_ERROR", "PYTHONPATH")}
-    return subprocess.run(
-        [sys.executable, *map(str, args)],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-
-
-def figures(cwd: Path, *args: str | Path) -> subprocess.CompletedProcess[str]:
-    return python(cwd, "-m", "pipelines.figures", *args)
-
-
-def expected_names(goals: int) -> set[str]:
-    return {
-        "fig2_start.png",
-        "fig3_obstacles.png",
-        *(f"fig4_goal_{g}.png" for g in range(goals)),
-        "fig6_paths.png",
-        "fig7_goal_term.png",
-        "fig8_composite.png",
-    }
-
-
-def assert_png(path: Path) -> None:
-    """A real PNG of a sensible size that is not blank."""
-    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", path
-    image = imread(path)
-    height, width, channels = image.shape
-    assert 400 <= height <= 3000 and 400 <= width <= 3000, (path, image.shape)
-    assert channels in (3, 4)
-    assert image[..., :3].std() > 0.05, f"{path} looks blank"
-
-
-def assert_one_line_error(result: subprocess.CompletedProcess[str], *words: str) -> None:
-    assert result.returncode == 1, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(ERROR), result.stderr
-    assert "Traceback" not in result.stderr
-    for word in words:
-        assert word in lines[0], lines[0]
-
-
-def tree(folder: Path) -> set[Path]:
-    return set(folder.rglob("*"))
-
-
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """A short two_groups run and a short passino run, made by the real CLI."""
-    root = tmp_path_factory.mktemp("runs")
-    folders = {}
-    for name, overrides in RUNS.items():
-        folder = root / name
-        result = python(root, "-m", "troop.run", *overrides, f"hydra.run.dir={folder}")
-        assert result.returncode == 0, result.stderr
-        assert (folder / "run.mcap").is_file()
-        folders[name] = folder
-    return folders
-
-
-# --- a run's figures ----------------------------------------------------------------------------
-
-
-def test_every_figure_of_both_runs(runs: dict[str, Path]) -> None:
-    """A run folder and a run.mcap path both work; figures go to the log's folder."""
-    paths = (runs["two_groups"], runs["passino"] / "run.mcap")
-    result = figures(runs["two_groups"].parent, *paths)
-    assert result.returncode == 0, result.stderr
-    assert result.stderr == ""
-    for name, folder in runs.items():
-        written = {path.name for path in (folder / "figures").iterdir()}
-        assert written == expected_names(GOALS[name])  # and no temporary files left behind
-        for path in (folder / "figures").iterdir():
-            assert_png(path)
-
-
-def test_bad_path_among_good_ones_fails_alone(runs: dict[str, Path], tmp_path: Path) -> None:
-    folder = tmp_path / "copy"
-    folder.mkdir()
-    shutil.copy(runs["passino"] / "run.mcap", folder / "run.mcap")
-    result = figures(tmp_path, tmp_path / "missing", folder)
-    assert_one_line_error(result, "missing")
-    assert {p.name for p in (folder / "figures").iterdir()} == expected_names(1)
-    assert not (tmp_path / "missing").exists()
-
-
-def test_missing_folder(tmp_path: Path) -> None:
-    before = tree(tmp_path)
-    result = figures(tmp_path, tmp_path / "no_such_run")
-    assert_one_line_error(result, "no_such_run", "no such file")
-    assert tree(tmp_path) == before
-
-
-def test_file_that_is_not_mcap(tmp_path: Path) -> None:
-    (tmp_path / "run.mcap").write_text("not a log\n")
-    before = tree(tmp_path)
-    result = figures(tmp_path, tmp_path)
-    assert_one_line_error(result, "not an MCAP file")
-    assert tree(tmp_path) == before
-
-
-def test_truncated_log(runs: dict[str, Path], tmp_path: Path) -> None:
-    data = (runs["passino"] / "run.mcap").read_bytes()
-    (tmp_path / "run.mcap").write_bytes(data[: len(data) // 2])
-    before = tree(tmp_path)
-    result = figures(tmp_path, tmp_path / "run.mcap")
-    assert_one_line_error(result, "truncated")
-    assert tree(tmp_path) == before
-
-
-def test_no_arguments_is_a_usage_error(tmp_path: Path) -> None:
-    result = figures(tmp_path)
-    assert result.returncode == 2
-    assert "usage:" in result.stderr and "Traceback" not in result.stderr
-    assert figures(tmp_path, "--help").returncode == 0
-
-
-def test_does_not_import_the_simulator(tmp_path: Path) -> None:
-    check = (
-        "import sys, pipelines.figures; "
-        "assert not [m for m in sys.modules if m == 'troop' or m.startswith('troop.')]"
-    )
-    result = python(tmp_path, "-c", check)
-    assert result.returncode == 0, result.stderr
-
-
-# --- the sweep figure ---------------------------------------------------------------------------
+BY = "planner.n_directions"
 
 
 def sweep_table() -> pd.DataFrame:
@@ -190,88 +50,158 @@ def sweep_table() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-@pytest.fixture
-def table(tmp_path: Path) -> Path:
-    path = tmp_path / "sweep" / "runs.parquet"
-    path.parent.mkdir()
-    sweep_table().to_parquet(path, index=False)
-    return path
+def by_hand_wilson(p: float, n: int) -> tuple[float, float]:
+    """Wilson 95% interval by hand: centre (p + z^2/2n) / (1 + z^2/n)."""
+    z = stats.norm.ppf(0.975)
+    centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
+    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
+    return centre - half, centre + half
+
+
+def by_hand_t(values: np.ndarray) -> tuple[float, float]:
+    half = stats.t.ppf(0.975, len(values) - 1) * values.std(ddof=1) / np.sqrt(len(values))
+    return values.mean() - half, values.mean() + half
+
+
+# --- the summaries ------------------------------------------------------------------------------
 
 
 def test_rate_with_wilson_interval_ignores_failed_runs() -> None:
     table = sweep_table()
-    rows, boolean = complete_rows(table, "success", "planner.n_directions", Path("t"))
+    rows, boolean = complete_rows(table, "success", BY, Path("t"))
     assert boolean
-    summary = summarise(rows, "success", "planner.n_directions", boolean)
+    summary = summarise(rows, "success", BY, boolean)
     assert list(summary.index) == [8, 72]
     assert list(summary["n"]) == [5, 5]
     assert summary["mean"].tolist() == [0.4, 1.0]
-    # Wilson 95% interval of 2 of 5, by hand: centre (p + z^2/2n) / (1 + z^2/n)
-    z = stats.norm.ppf(0.975)
-    p, n = 0.4, 5
-    centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
-    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
-    assert summary["low"].iloc[0] == pytest.approx(centre - half)
-    assert summary["high"].iloc[0] == pytest.approx(centre + half)
+    # Wilson 95% interval of 2 of 5, by hand
+    low, high = by_hand_wilson(0.4, 5)
+    assert summary["low"].iloc[0] == pytest.approx(low)
+    assert summary["high"].iloc[0] == pytest.approx(high)
     assert summary["high"].iloc[1] == pytest.approx(1.0)  # 5 of 5: the upper end is 1
     low, high = wilson(np.array([0.0]), np.array([10.0]))
     assert low[0] == pytest.approx(0.0, abs=1e-12) and high[0] == pytest.approx(0.2775, abs=1e-4)
 
 
 def test_mean_with_t_interval() -> None:
-    rows, boolean = complete_rows(sweep_table(), "makespan", "planner.n_directions", Path("t"))
+    rows, boolean = complete_rows(sweep_table(), "makespan", BY, Path("t"))
     assert not boolean
-    summary = summarise(rows, "makespan", "planner.n_directions", boolean)
+    summary = summarise(rows, "makespan", BY, boolean)
     values = 100 + 10 * np.arange(5) + 8.0
-    half = stats.t.ppf(0.975, 4) * values.std(ddof=1) / np.sqrt(5)
+    low, high = by_hand_t(values)
     assert summary["mean"].iloc[0] == pytest.approx(values.mean())
-    assert summary["low"].iloc[0] == pytest.approx(values.mean() - half)
-    assert summary["high"].iloc[0] == pytest.approx(values.mean() + half)
-
-
-def test_sweep_figure_cli(table: Path) -> None:
-    result = figures(
-        table.parent, "--table", table, "--metric", "success", "--by", "planner.n_directions"
-    )
-    assert result.returncode == 0, result.stderr
-    out = table.parent / "figures" / "success_by_planner.n_directions.png"
-    assert {p.name for p in out.parent.iterdir()} == {out.name}
-    assert_png(out)
-    chosen = table.parent / "elsewhere" / "makespan.png"
-    result = figures(
-        table.parent,
-        "--table",
-        table,
-        "--metric",
-        "makespan",
-        "--by",
-        "planner.n_directions",
-        "--out",
-        chosen,
-    )
-    assert result.returncode == 0, result.stderr
-    assert_png(chosen)
+    assert summary["low"].iloc[0] == pytest.approx(low)
+    assert summary["high"].iloc[0] == pytest.approx(high)
 
 
 @pytest.mark.parametrize(
     ("metric", "by", "words"),
     [
         ("success", "planner.no_such_key", ["no column 'planner.no_such_key'", "columns:"]),
-        ("no_such_metric", "planner.n_directions", ["no column 'no_such_metric'"]),
-        ("reason", "planner.n_directions", ["'reason'", "not boolean or numeric"]),
+        ("no_such_metric", BY, ["no column 'no_such_metric'"]),
+        ("reason", BY, ["'reason'", "not boolean or numeric"]),
     ],
 )
-def test_sweep_figure_errors(table: Path, metric: str, by: str, words: list[str]) -> None:
-    before = tree(table.parent)
-    result = figures(table.parent, "--table", table, "--metric", metric, "--by", by)
-    assert_one_line_error(result, str(table), *words)
-    assert tree(table.parent) == before
+def test_a_table_that_cannot_give_the_rows_is_a_table_error(
+    metric: str, by: str, words: list[str]
+) -> None:
+    with pytest.raises(TableError, match=r"^runs\.parquet: ") as error:
+        complete_rows(sweep_table(), metric, by, Path("runs.parquet"))
+    for word in words:
+        assert word in str(error.value)
 
 
-def test_sweep_table_that_is_not_parquet(tmp_path: Path) -> None:
-    (tmp_path / "runs.parquet").write_text("run,status\n")
-    result = figures(
-        tmp_path, "--table", tmp_path / "runs.parquet", "--metric", "success", "--by", "seed"
+def test_a_table_without_complete_runs_is_a_table_error() -> None:
+    failed = sweep_table().assign(status="failed")
+    with pytest.raises(TableError, match="no complete run with a value of 'success'"):
+        complete_rows(failed, "success", BY, Path("t"))
+
+
+# --- the figure ---------------------------------------------------------------------------------
+
+
+def errorbars(ax: Axes) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The one errorbar series of `ax`: x, y and each point's (low, high) from its bar and its
+    caps."""
+    (container,) = ax.containers
+    assert isinstance(container, ErrorbarContainer)
+    data, caps, (bars,) = container.lines
+    x, y = np.asarray(data.get_xdata(), float), np.asarray(data.get_ydata(), float)
+    segments = np.array(bars.get_segments())  # (points, 2, 2): (x, low) to (x, high)
+    np.testing.assert_allclose(segments[:, 0, 0], x)
+    np.testing.assert_allclose(segments[:, 1, 0], x)
+    lower, upper = caps
+    np.testing.assert_allclose(lower.get_ydata(), segments[:, 0, 1])
+    np.testing.assert_allclose(upper.get_ydata(), segments[:, 1, 1])
+    return x, y, segments[:, 0, 1], segments[:, 1, 1]
+
+
+def ticks(ax: Axes) -> list[str]:
+    return [label.get_text() for label in ax.get_xticklabels()]
+
+
+def test_sweep_figure_of_a_rate_one_point_per_swept_value() -> None:
+    rows, boolean = complete_rows(sweep_table(), "success", BY, Path("t"))
+    fig = sweep_figure(rows, "success", BY, boolean, "10 complete runs")
+    (ax,) = fig.axes
+    assert ax.get_title() == (
+        "success by planner.n_directions: rate with 95% Wilson interval\n10 complete runs"
     )
-    assert_one_line_error(result, "not a readable table")
-    assert not (tmp_path / "figures").exists()
+    assert ax.get_xlabel() == "planner.n_directions (n = runs per value)"
+    assert ax.get_ylabel() == "success (rate)"
+    x, y, low, high = errorbars(ax)
+    assert x.tolist() == [8.0, 72.0]  # the failed run's 999 is not drawn
+    assert y.tolist() == [0.4, 1.0]
+    expected = [by_hand_wilson(0.4, 5), by_hand_wilson(1.0, 5)]
+    np.testing.assert_allclose(np.column_stack([low, high]), expected)
+    assert ticks(ax) == ["8\nn=5", "72\nn=5"]
+    assert ax.get_ylim() == pytest.approx((-0.03, 1.03))
+    assert len(ax.lines) == 3  # the data line and the two caps: nothing else drawn
+
+
+def test_sweep_figure_of_a_mean_with_t_intervals() -> None:
+    table = sweep_table()
+    table.loc[table["seed"] == 4, "status"] = "incomplete"  # counted out: 4 runs per value
+    rows, boolean = complete_rows(table, "makespan", BY, Path("t"))
+    fig = sweep_figure(rows, "makespan", BY, boolean, "8 complete runs")
+    (ax,) = fig.axes
+    assert ax.get_title() == (
+        "makespan by planner.n_directions: mean with 95% t interval\n8 complete runs"
+    )
+    assert ax.get_ylabel() == "makespan (mean)"
+    x, y, low, high = errorbars(ax)
+    assert x.tolist() == [8.0, 72.0]
+    values = {n: 100 + 10 * np.arange(4) + float(n) for n in (8, 72)}
+    assert y.tolist() == pytest.approx([values[8].mean(), values[72].mean()])
+    np.testing.assert_allclose(
+        np.column_stack([low, high]), [by_hand_t(values[8]), by_hand_t(values[72])]
+    )
+    assert ticks(ax) == ["8\nn=4", "72\nn=4"]
+    assert ax.get_ylim()[0] > 50  # a mean's axis, not the rate's [-0.03, 1.03]
+
+
+def test_sweep_figure_of_a_config_group_places_its_names_side_by_side() -> None:
+    rows = pd.DataFrame(
+        {
+            "planner": ["passino", "paper", "paper", "passino", "paper"],
+            "success": [1.0, 1.0, 0.0, 1.0, 1.0],
+        }
+    )
+    fig = sweep_figure(rows, "success", "planner", True, "5 runs")
+    (ax,) = fig.axes
+    x, y, _, _ = errorbars(ax)
+    assert x.tolist() == [0.0, 1.0]  # sorted names at 0, 1, ...
+    assert y.tolist() == pytest.approx([2 / 3, 1.0])
+    assert ticks(ax) == ["paper\nn=3", "passino\nn=2"]
+
+
+def test_sweep_figure_of_many_values_keeps_the_default_ticks() -> None:
+    values = np.arange(1, 21, dtype=float)
+    rows = pd.DataFrame({"planner.contour_radius": values, "makespan": 10 * values})
+    fig = sweep_figure(rows, "makespan", "planner.contour_radius", False, "20 runs")
+    (ax,) = fig.axes
+    x, y, low, high = errorbars(ax)
+    assert x.tolist() == values.tolist() and y.tolist() == (10 * values).tolist()
+    np.testing.assert_array_equal(low, y)  # one run per value: no interval, a zero-length bar
+    np.testing.assert_array_equal(high, y)
+    assert not any("n=" in tick for tick in ticks(ax))  # 20 values: no per-value counts
