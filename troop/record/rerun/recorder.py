@@ -75,14 +75,18 @@ class RerunRecorder:
         self.header = header
         self.directions = unit_vectors(header.contour.angles)  # (N, 2)
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=header.recording_id)
-        self.stream.set_sinks(
-            *sinks(self.settings, self.path, self.stream), default_blueprint=blueprint(header)
-        )
-        self.stream.send_recording_name(header.recording_id)
-        log_world(self.stream, header)
-        log_styles(self.stream, header)
-        log_cost_styles(self.stream, header)
-        log_status(self.stream, header, None)
+        try:
+            self.stream.set_sinks(
+                *sinks(self.settings, self.path, self.stream), default_blueprint=blueprint(header)
+            )
+            self.stream.send_recording_name(header.recording_id)
+            log_world(self.stream, header)
+            log_styles(self.stream, header)
+            log_cost_styles(self.stream, header)
+            log_status(self.stream, header, None)
+        except BaseException:
+            self.stream.disconnect()  # never closed by the lifecycle: start did not return
+            raise
 
     def record(self, step: StepRecord) -> None:
         costs = chosen = None
