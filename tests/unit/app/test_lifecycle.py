@@ -5,10 +5,12 @@ it)."""
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from support.runs import Kept
+from support.mcap_log import read_log
+from support.runs import Kept, composed
 
 from troop.app.lifecycle import record_run
 from troop.app.recorders import make_header
@@ -18,6 +20,8 @@ from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
 from troop.core.seeding import stream
 from troop.core.state import StepRecord
+from troop.log_contract import LOG_FILE
+from troop.record.mcap.recorder import McapRecorder
 from troop.record.recorder import RunHeader, RunOutcome
 
 
@@ -121,3 +125,46 @@ def test_the_header_is_made_once_and_only_when_something_records(
     _, quiet = steps_of(compose_config("scenario.max_steps=4"))
     tally, outcome = record_run(quiet, never, [])
     assert tally.steps == 4 and outcome.complete
+
+
+class FailsToClose(Journal):
+    def close(self, outcome: RunOutcome) -> None:
+        super().close(outcome)
+        raise OSError(f"{self.name} could not finish its file")
+
+
+class FailsToStart(Journal):
+    def start(self, header: RunHeader) -> None:
+        super().start(header)
+        raise OSError(f"{self.name} could not open its file")
+
+
+def test_a_recorder_that_fails_to_close_leaves_the_log_finished(
+    compose_config: Callable[..., Config], tmp_path: Path
+) -> None:
+    """The bug this lifecycle fixes: a Rerun close that raises once left run.mcap footerless."""
+    config, logged = composed("scenario.max_steps=7")
+    header, steps = steps_of(config)
+    header = replace(header, config=logged)  # what the MCAP recorder logs as troop.config
+    journal: list[str] = []
+    path = tmp_path / LOG_FILE
+    path.touch()  # claimed by the app before the recorders start
+    others = [FailsToClose("a", journal), FailsToClose("b", journal)]
+    with pytest.raises(OSError, match="could not finish"):
+        record_run(steps, lambda: header, others, McapRecorder(path))
+    assert sorted(journal[-2:]) == ["close a: True max_steps", "close b: True max_steps"]
+    log = read_log(path)
+    assert log.summary is not None  # the footer and summary are written
+    assert log.status == {"status": "complete", "steps": 7, "reason": "max_steps"}
+    assert len(log.poses) == 8
+
+
+def test_a_recorder_that_fails_to_start_closes_only_those_started_before_it(
+    compose_config: Callable[..., Config],
+) -> None:
+    header, steps = steps_of(compose_config("scenario.max_steps=5"))
+    journal: list[str] = []
+    recorders = [Journal("a", journal), FailsToStart("b", journal), Journal("c", journal)]
+    with pytest.raises(OSError, match="b could not open"):
+        record_run(steps, lambda: header, recorders, Journal("log", journal))
+    assert journal == ["start a", "start b", "close a: False OSError"]
