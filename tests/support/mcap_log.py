@@ -16,6 +16,13 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 EPOCH_NS = int(datetime(2000, 1, 1, tzinfo=UTC).timestamp()) * 10**9  # log time of step 0
+TOPICS = {  # every topic of run.mcap -> its schema
+    "/vehicles/poses": "foxglove.PosesInFrame",
+    "/vehicles/costs": "troop.CostVectors",
+    "/world/obstacle_map": "foxglove.Grid",
+    "/world/goals": "foxglove.SceneUpdate",
+    "/world/obstacles": "foxglove.SceneUpdate",
+}
 
 
 @dataclass
