@@ -1,18 +1,12 @@
-"""run.rrd end to end: the CLI's recording beside its run.mcap, and the recording opened in the
-real viewer (headless, software Vulkan: mesa-vulkan-drivers), which must draw every view of the
-default blueprint without a report and take a live stream.
-
-LEFTOVER for the end-to-end suite (tests/e2e/): only the subprocess/CLI and viewer tests are
-left here. The in-process recorder tests moved to tests/unit/record/test_rerun.py.
-"""
+"""Rerun end to end: the `rerun` CLI checks and converts run.mcap; the CLI's run.rrd holds the
+poses of its run.mcap; and the real viewer (headless, software Vulkan: mesa-vulkan-drivers)
+draws every view of the default blueprint without a report and takes a live stream."""
 
 from __future__ import annotations
 
-import dataclasses
 import os
+import re
 import socket
-import subprocess
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -20,52 +14,63 @@ from typing import Any
 import numpy as np
 import pytest
 import rerun as rr
-from support.mcap_log import read_log
-from support.rrd import read_points, verify
-from support.runs import Run, composed, record
-
-from troop.config.schema import Viewer
-from troop.log_contract import RECORDING_FILE
-from troop.record.rerun.recorder import RerunRecorder
-from troop.record.rerun.sinks import viewer_executable
+from support.cli import Cli, Run, assert_ok, output, rerun, rerun_cli, troop
+from support.mcap_log import TOPICS, read_log
+from support.rrd import read_points
 
 
-def test_the_cli_writes_run_rrd_with_the_poses_of_run_mcap(tmp_path: Path) -> None:
-    folder = tmp_path / "run"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "troop.run",
-            "seed=3",
-            "scenario.max_steps=40",
-            f"hydra.run.dir={folder}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=tmp_path,
-    )
+def recording_id(rrd: Path) -> str:
+    (store,) = rr.chunk.RrdReader(rrd).recordings()
+    return str(store.recording_id)
+
+
+# --- the rerun CLI on run.mcap ------------------------------------------------------------------
+
+
+def test_rerun_checks_and_converts_the_mcap(quick: Run, tmp_path: Path) -> None:
+    assert_ok(quick.result)
+    check = rerun("mcap", "check", quick.mcap)
+    assert check.returncode == 0, output(check)
+    for topic in TOPICS:
+        assert re.search(rf"^ok\s+\d+\s+\d+\s+{re.escape(topic)}\s", check.stdout, re.M), topic
+
+    rrd = tmp_path / "run.rrd"
+    convert = rerun("mcap", "convert", quick.mcap, "-o", rrd)
+    assert convert.returncode == 0, output(convert)
+    assert rrd.stat().st_size > 0
+    verify = rerun("rrd", "verify", rrd)
+    assert verify.returncode == 0, output(verify)
+
+
+# --- the CLI's run.rrd --------------------------------------------------------------------------
+
+
+def test_the_cli_writes_run_rrd_with_the_poses_of_run_mcap(cli: Cli) -> None:
+    done = cli("seed=3", "scenario.max_steps=40")
     assert done.returncode == 0, done.stderr
-    rrd = folder / "run.rrd"
-    verify(rrd)
+    rrd = cli.run_dir / "run.rrd"
+    verify = rerun("rrd", "verify", rrd)
+    assert verify.returncode == 0, output(verify)
     (store,) = rr.chunk.RrdReader(rrd).recordings()
     assert store.application_id == "troop"
     assert store.recording_id.startswith("two_groups-seed3-")
     steps, positions = read_points(rrd, "/world/vehicles", "Points2D:positions")
-    logged = read_log(folder / "run.mcap").positions()
+    logged = read_log(cli.run_dir / "run.mcap").positions()
     assert steps.tolist() == list(range(len(logged))) and len(logged) == 41
     np.testing.assert_array_equal(positions, logged.astype(np.float32))
 
 
-# --- the viewer ----------------------------------------------------------------------------
+# --- the viewer ---------------------------------------------------------------------------------
 
 
 @pytest.fixture(scope="module")
 def two_groups(tmp_path_factory: pytest.TempPathFactory) -> Run:
-    """The paper's scenario to the end (220 steps), blocks of 7 steps."""
-    config, resolved = composed("seed=3", "record.block_steps=7")
-    return record(config, resolved, tmp_path_factory.mktemp("rerun"), rrd=True)
+    """The paper's scenario to the end (220 steps) by the CLI, run.rrd in blocks of 7 steps."""
+    cwd = tmp_path_factory.mktemp("viewer")
+    args = ("seed=3", "record.block_steps=7")
+    run = Run(args, troop(cwd, *args, run_dir=cwd / "run"), cwd / "run")
+    assert_ok(run.result)
+    return run
 
 
 def free_port() -> int:
@@ -95,26 +100,26 @@ def vulkan_driver_installed() -> bool:
 
 
 def test_the_viewer_draws_every_view_without_a_problem_and_takes_a_live_stream(
-    two_groups: Run, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    two_groups: Run, cli: Cli, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from rerun.experimental import ViewerClient
 
     if not vulkan_driver_installed() and os.environ.get("CI") != "true":
         pytest.skip("needs a Vulkan driver: apt-get install mesa-vulkan-drivers (CI installs it)")
 
-    assert two_groups.folder is not None
-    path = two_groups.folder / RECORDING_FILE
+    path = two_groups.folder / "run.rrd"
+    steps = two_groups.log().status["steps"]
     monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
     spawned = ViewerClient.spawn(
         headless=True,
         port=free_port(),
         hide_welcome_screen=True,
-        executable_path=viewer_executable(),
+        executable_path=rerun_cli(),
     )
     with spawned as viewer:
         try:
             viewer.open(str(path.resolve()))
-            for step in (0, 100, two_groups.tally.steps):
+            for step in (0, 100, steps):
                 viewer.set_time("step", sequence=step, play_state="paused")
                 views = settled_views(viewer)
                 problems = {v.name: v.reports for v in views if v.reports}
@@ -127,22 +132,24 @@ def test_the_viewer_draws_every_view_without_a_problem_and_takes_a_live_stream(
             viewer.save_screenshot(str(shot))
             assert shot.stat().st_size > 10_000
 
-            live, resolved = composed("scenario.max_steps=15", "record.viewer=connect")
-            settings = dataclasses.replace(live.record, viewer_url=viewer.url)
-            assert settings.viewer is Viewer.connect
-            record(
-                dataclasses.replace(live, record=settings),
-                resolved,
-                also=[RerunRecorder(settings, None)],
-                recording_id="live-test",
+            # a second run of the CLI streams live to this viewer (and keeps its files)
+            live = cli(
+                "seed=5",
+                "scenario.max_steps=15",
+                "record.viewer=connect",
+                f"record.viewer_url='{viewer.url}'",
             )
+            assert_ok(live)
+            assert read_log(cli.run_dir / "run.mcap").config["record"]["viewer"] == "connect"
+            live_id = recording_id(cli.run_dir / "run.rrd")
+            assert live_id != recording_id(path)
             deadline = time.monotonic() + 20
             while True:
                 ranges = {
                     r.store_id.split(":")[-1]: {t.name: t.end for t in r.timelines}
                     for r in viewer.get_state().recordings
                 }
-                if ranges.get("live-test", {}).get("step") == 15:
+                if ranges.get(live_id, {}).get("step") == 15:
                     break
                 assert time.monotonic() < deadline, f"the live run did not arrive: {ranges}"
                 time.sleep(0.2)

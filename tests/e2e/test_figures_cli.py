@@ -1,46 +1,26 @@
 """The figures stage end to end: real runs through `python -m troop.run`, then the real
 `python -m pipelines.figures` on them, both in subprocesses; the sweep figure from a hand-built
 aggregate table. PNGs are read back with matplotlib.
-
-LEFTOVER for the end-to-end suite (tests/e2e/): only the subprocess/CLI tests are left here. The
-in-process figure tests moved to tests/unit/pipelines/ (test_paper_figures.py: every figure
-function on real logs; test_sweep_figure.py: the summaries and the sweep figure).
 """
 
 from __future__ import annotations
 
-import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 from matplotlib.image import imread
+from support.cli import Cli, Result, troop
 
 RUNS = {
     "two_groups": ("scenario=two_groups", "scenario.max_steps=40", "record.rrd=false"),
     "passino": ("scenario=passino", "scenario.max_steps=60", "record.rrd=false"),
 }
+
 GOALS = {"two_groups": 2, "passino": 1}
+
 ERROR = "pipelines.figures: error: "
-
-
-def python(cwd: Path, *args: str | Path) -> subprocess.CompletedProcess[str]:
-    env = {k: v for k, v in os.environ.items() if k not in ("HYDRA_FULL_ERROR", "PYTHONPATH")}
-    return subprocess.run(
-        [sys.executable, *map(str, args)],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-
-
-def figures(cwd: Path, *args: str | Path) -> subprocess.CompletedProcess[str]:
-    return python(cwd, "-m", "pipelines.figures", *args)
 
 
 def expected_names(goals: int) -> set[str]:
@@ -64,7 +44,7 @@ def assert_png(path: Path) -> None:
     assert image[..., :3].std() > 0.05, f"{path} looks blank"
 
 
-def assert_one_line_error(result: subprocess.CompletedProcess[str], *words: str) -> None:
+def assert_one_line_error(result: Result, *words: str) -> None:
     assert result.returncode == 1, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(ERROR), result.stderr
@@ -84,7 +64,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     folders = {}
     for name, overrides in RUNS.items():
         folder = root / name
-        result = python(root, "-m", "troop.run", *overrides, f"hydra.run.dir={folder}")
+        result = troop(root, *overrides, run_dir=folder)
         assert result.returncode == 0, result.stderr
         assert (folder / "run.mcap").is_file()
         folders[name] = folder
@@ -94,10 +74,10 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 # --- a run's figures ----------------------------------------------------------------------------
 
 
-def test_every_figure_of_both_runs(runs: dict[str, Path]) -> None:
+def test_every_figure_of_both_runs(runs: dict[str, Path], cli: Cli) -> None:
     """A run folder and a run.mcap path both work; figures go to the log's folder."""
     paths = (runs["two_groups"], runs["passino"] / "run.mcap")
-    result = figures(runs["two_groups"].parent, *paths)
+    result = cli.stage("figures", *paths)
     assert result.returncode == 0, result.stderr
     assert result.stderr == ""
     for name, folder in runs.items():
@@ -107,53 +87,57 @@ def test_every_figure_of_both_runs(runs: dict[str, Path]) -> None:
             assert_png(path)
 
 
-def test_bad_path_among_good_ones_fails_alone(runs: dict[str, Path], tmp_path: Path) -> None:
-    folder = tmp_path / "copy"
+def test_bad_path_among_good_ones_fails_alone(runs: dict[str, Path], cli: Cli) -> None:
+    folder = cli.cwd / "copy"
     folder.mkdir()
     shutil.copy(runs["passino"] / "run.mcap", folder / "run.mcap")
-    result = figures(tmp_path, tmp_path / "missing", folder)
+    result = cli.stage("figures", cli.cwd / "missing", folder)
     assert_one_line_error(result, "missing")
     assert {p.name for p in (folder / "figures").iterdir()} == expected_names(1)
-    assert not (tmp_path / "missing").exists()
+    assert not (cli.cwd / "missing").exists()
 
 
-def test_missing_folder(tmp_path: Path) -> None:
-    before = tree(tmp_path)
-    result = figures(tmp_path, tmp_path / "no_such_run")
+def test_missing_folder(cli: Cli) -> None:
+    before = tree(cli.cwd)
+    result = cli.stage("figures", cli.cwd / "no_such_run")
     assert_one_line_error(result, "no_such_run", "no such file")
-    assert tree(tmp_path) == before
+    assert tree(cli.cwd) == before
 
 
-def test_file_that_is_not_mcap(tmp_path: Path) -> None:
-    (tmp_path / "run.mcap").write_text("not a log\n")
-    before = tree(tmp_path)
-    result = figures(tmp_path, tmp_path)
+def test_file_that_is_not_mcap(cli: Cli) -> None:
+    (cli.cwd / "run.mcap").write_text("not a log\n")
+    before = tree(cli.cwd)
+    result = cli.stage("figures", cli.cwd)
     assert_one_line_error(result, "not an MCAP file")
-    assert tree(tmp_path) == before
+    assert tree(cli.cwd) == before
 
 
-def test_truncated_log(runs: dict[str, Path], tmp_path: Path) -> None:
+def test_truncated_log(runs: dict[str, Path], cli: Cli) -> None:
     data = (runs["passino"] / "run.mcap").read_bytes()
-    (tmp_path / "run.mcap").write_bytes(data[: len(data) // 2])
-    before = tree(tmp_path)
-    result = figures(tmp_path, tmp_path / "run.mcap")
+    (cli.cwd / "run.mcap").write_bytes(data[: len(data) // 2])
+    before = tree(cli.cwd)
+    result = cli.stage("figures", cli.cwd / "run.mcap")
     assert_one_line_error(result, "truncated")
-    assert tree(tmp_path) == before
+    assert tree(cli.cwd) == before
 
 
-def test_no_arguments_is_a_usage_error(tmp_path: Path) -> None:
-    result = figures(tmp_path)
+def test_no_arguments_is_a_usage_error(cli: Cli) -> None:
+    result = cli.stage("figures")
     assert result.returncode == 2
     assert "usage:" in result.stderr and "Traceback" not in result.stderr
-    assert figures(tmp_path, "--help").returncode == 0
+    assert cli.stage("figures", "--help").returncode == 0
 
 
-def test_does_not_import_the_simulator(tmp_path: Path) -> None:
+def test_does_not_import_the_simulator(cli: Cli) -> None:
+    """Of troop, the figures stage loads only the two leaves it may use (the log contract and
+    atomic writing, see troop/__init__.py), and neither Hydra nor the simulator."""
     check = (
         "import sys, pipelines.figures; "
-        "assert not [m for m in sys.modules if m == 'troop' or m.startswith('troop.')]"
+        "troop = sorted(m for m in sys.modules if m == 'troop' or m.startswith('troop.')); "
+        "assert set(troop) <= {'troop', 'troop.log_contract', 'troop.atomic'}, troop; "
+        "assert 'hydra' not in sys.modules"
     )
-    result = python(tmp_path, "-c", check)
+    result = cli.python("-c", check)
     assert result.returncode == 0, result.stderr
 
 
@@ -191,24 +175,24 @@ def sweep_table() -> pd.DataFrame:
 
 
 @pytest.fixture
-def table(tmp_path: Path) -> Path:
-    path = tmp_path / "sweep" / "runs.parquet"
+def table(cli: Cli) -> Path:
+    path = cli.cwd / "sweep" / "runs.parquet"
     path.parent.mkdir()
     sweep_table().to_parquet(path, index=False)
     return path
 
 
-def test_sweep_figure_cli(table: Path) -> None:
-    result = figures(
-        table.parent, "--table", table, "--metric", "success", "--by", "planner.n_directions"
+def test_sweep_figure_cli(table: Path, cli: Cli) -> None:
+    result = cli.stage(
+        "figures", "--table", table, "--metric", "success", "--by", "planner.n_directions"
     )
     assert result.returncode == 0, result.stderr
     out = table.parent / "figures" / "success_by_planner.n_directions.png"
     assert {p.name for p in out.parent.iterdir()} == {out.name}
     assert_png(out)
     chosen = table.parent / "elsewhere" / "makespan.png"
-    result = figures(
-        table.parent,
+    result = cli.stage(
+        "figures",
         "--table",
         table,
         "--metric",
@@ -230,17 +214,17 @@ def test_sweep_figure_cli(table: Path) -> None:
         ("reason", "planner.n_directions", ["'reason'", "not boolean or numeric"]),
     ],
 )
-def test_sweep_figure_errors(table: Path, metric: str, by: str, words: list[str]) -> None:
-    before = tree(table.parent)
-    result = figures(table.parent, "--table", table, "--metric", metric, "--by", by)
+def test_sweep_figure_errors(table: Path, metric: str, by: str, words: list[str], cli: Cli) -> None:
+    before = tree(cli.cwd)
+    result = cli.stage("figures", "--table", table, "--metric", metric, "--by", by)
     assert_one_line_error(result, str(table), *words)
-    assert tree(table.parent) == before
+    assert tree(cli.cwd) == before
 
 
-def test_sweep_table_that_is_not_parquet(tmp_path: Path) -> None:
-    (tmp_path / "runs.parquet").write_text("run,status\n")
-    result = figures(
-        tmp_path, "--table", tmp_path / "runs.parquet", "--metric", "success", "--by", "seed"
+def test_sweep_table_that_is_not_parquet(cli: Cli) -> None:
+    (cli.cwd / "runs.parquet").write_text("run,status\n")
+    result = cli.stage(
+        "figures", "--table", cli.cwd / "runs.parquet", "--metric", "success", "--by", "seed"
     )
     assert_one_line_error(result, "not a readable table")
-    assert not (tmp_path / "figures").exists()
+    assert not (cli.cwd / "figures").exists()

@@ -1,0 +1,120 @@
+"""Ctrl-C (SIGINT) to `python -m troop.run`: mid-run, run.mcap is finished and marked incomplete;
+while the command is still starting, it ends with one line and writes nothing."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from support.cli import Cli, Process, interrupt, output, rerun
+from support.mcap_log import read_log
+
+LONG = ("scenario=swarm", "scenario.layout.n_vehicles=200", "scenario.max_steps=100000")
+STARTING = "interrupted before the run started"
+FIFO_WAITS = ("wait_for_partner", "fifo_open")  # Linux's wchan while open() waits for a reader
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.15, 0.3])
+def test_ctrl_c_finishes_the_mcap_marked_incomplete(cli: Cli, delay: float) -> None:
+    """Ctrl-C `delay` s after run.mcap starts growing: a finished file, nothing lost in it."""
+    mcap = cli.run_dir / "run.mcap"
+    process = cli.start(*LONG)
+    try:
+        deadline, first = time.monotonic() + 60, None
+        while first is None or mcap.stat().st_size <= first:
+            assert process.poll() is None, "the long run ended before it was interrupted"
+            assert time.monotonic() < deadline, "run.mcap did not appear and grow within 60 s"
+            if first is None and mcap.exists():
+                first = mcap.stat().st_size
+            time.sleep(0.05)
+        time.sleep(delay)
+    except BaseException:
+        process.kill()
+        raise
+    out, err = interrupt(process)
+
+    assert process.returncode != 0, out + err
+    assert "Traceback" not in out + err
+    assert "interrupted" in err
+    # the interrupt came mid-run: the run's own message, not the one of a command still starting
+    assert process.returncode == 130, out + err
+    assert "is finished and marked incomplete" in err and STARTING not in err, err
+    log = read_log(mcap)
+    assert log.summary is not None
+    assert log.status["status"] == "incomplete"
+    assert log.status["reason"] == "KeyboardInterrupt"
+    assert len(log.poses) > 0
+    assert log.status["steps"] <= len(log.poses) <= log.status["steps"] + 1
+    assert len(log.costs) == len(log.poses)
+    channels = log.summary.channels.values()
+    counts = log.summary.statistics.channel_message_counts
+    assert {c.topic: counts[c.id] for c in channels if c.id in counts} == {
+        topic: len(messages) for topic, messages in log.messages.items()
+    }
+    check = rerun("mcap", "check", mcap)
+    assert check.returncode == 0, output(check)
+
+
+# --- while starting ---------------------------------------------------------------------------
+
+
+def sigint_caught(pid: int) -> bool:
+    """Whether the process has a handler for SIGINT (bit SIGINT - 1 of SigCgt)."""
+    status = Path(f"/proc/{pid}/status").read_text()
+    (caught,) = (line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(int(caught, 16) >> (2 - 1) & 1)  # SIGINT is 2
+
+
+def opening_a_fifo(pid: int) -> bool:
+    """Whether the process sleeps in open() of a FIFO, waiting for the other end to open it."""
+    return Path(f"/proc/{pid}/wchan").read_text().strip() in FIFO_WAITS
+
+
+def wait_until(process: Process, condition: Callable[[], bool], what: str) -> None:
+    deadline = time.monotonic() + 60
+    while not condition():
+        assert process.poll() is None, f"the command ended before {what}"
+        assert time.monotonic() < deadline, f"not {what} within 60 s"
+        time.sleep(0.05)
+
+
+def test_ctrl_c_while_starting_is_quiet(cli: Cli) -> None:
+    """Ctrl-C while the command is provably still starting: one line, status 130, nothing written.
+
+    The user config dir gives Hydra a logging config (hydra/hydra_logging=fifo) whose file is a
+    FIFO nobody reads: opening it for writing blocks. Hydra opens it once it has composed the
+    config, before the callbacks, the run folder and the task function (which is where troop
+    switches Ctrl-C back to KeyboardInterrupt): so while the open blocks, the run cannot have
+    started, and troop.run installed its quiet handler before it imported Hydra. (A FIFO as a
+    scenario file would not do: Hydra only loads configs that are regular files.)
+    """
+    fifo = cli.cwd / "hydra.fifo"
+    os.mkfifo(fifo)
+    hydra_logging = cli.cwd / "myconf" / "hydra" / "hydra_logging"
+    hydra_logging.mkdir(parents=True)
+    (hydra_logging / "fifo.yaml").write_text(
+        "version: 1\n"
+        "handlers:\n"
+        f"  fifo: {{class: logging.FileHandler, filename: '{fifo}'}}\n"
+        "root: {handlers: [fifo]}\n"
+        "disable_existing_loggers: false\n"
+    )
+    process = cli.start("--config-dir", str(cli.cwd / "myconf"), "hydra/hydra_logging=fifo", *LONG)
+    try:
+        wait_until(process, lambda: sigint_caught(process.pid), "SIGINT had a handler")
+        wait_until(process, lambda: opening_a_fifo(process.pid), "blocked opening the FIFO")
+    except BaseException:
+        process.kill()
+        raise
+    assert not cli.run_dir.exists()  # still starting: no run folder yet
+    out, err = interrupt(process)
+
+    assert process.returncode == 130, out + err
+    assert "Traceback" not in out + err
+    lines = (out + err).splitlines()
+    assert len(lines) == 1 and STARTING in lines[0], out + err
+    assert not cli.run_dir.exists()
+    assert list(cli.cwd.rglob("run.mcap")) == []

@@ -1,0 +1,131 @@
+"""A sweep's folders: named after the sweep's own overrides (so the same command resumes where it
+stopped, never redoing a finished job) and each job's after its overrides; a job's stale
+failure, missing outputs or lock held by another process are dealt with."""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import re
+import time
+from pathlib import Path
+
+import pandas as pd
+from support.cli import Cli, interrupt, output
+
+QUICK = ("scenario.max_steps=40", "record.rrd=false")
+
+
+def runs_table(folder: Path) -> pd.DataFrame:
+    return pd.read_csv(folder / "runs.csv").sort_values("run").reset_index(drop=True)
+
+
+def test_sweep_folders_are_named_by_their_overrides(cli: Cli) -> None:
+    """Two different sweeps started together get their own folders, under Hydra's default
+    outputs/multirun/ (no hydra.sweep.dir), each named `<its overrides, sorted>-<8 hex digits>`;
+    the same sweep, its overrides in another order and with a hydra.* override more, resumes
+    in its old folder. Each job's folder is named after its overrides, sorted by key."""
+    commands = [("seed=0,1", *QUICK), ("seed=0,1", "planner.n_directions=36", *QUICK)]
+    processes = [cli.start("-m", *c, sweep_dir=None) for c in commands]
+    for process in processes:
+        out, err = process.communicate(timeout=300)
+        assert process.returncode == 0, out + err
+    multirun = cli.cwd / "outputs" / "multirun"
+    folders = sorted(multirun.iterdir())
+    assert len(folders) == 2
+    assert all(len(list(f.glob("*/run.json"))) == 2 for f in folders)
+
+    readable = [  # each command's overrides, sorted and joined
+        "planner.n_directions=36_record.rrd=false_scenario.max_steps=40_seed=0,1",
+        "record.rrd=false_scenario.max_steps=40_seed=0,1",
+    ]
+    names = [
+        re.fullmatch(rf"{re.escape(r)}-([0-9a-f]{{8}})", f.name)
+        for r, f in zip(readable, folders, strict=True)
+    ]
+    assert all(names), [f.name for f in folders]
+    assert names[0][1] != names[1][1]  # another sweep, another digest
+    jobs = {f.name: sorted(p.parent.name for p in f.glob("*/run.json")) for f in folders}
+    assert list(jobs.values()) == [
+        [
+            "planner.n_directions=36,record.rrd=False,scenario.max_steps=40,seed=0",
+            "planner.n_directions=36,record.rrd=False,scenario.max_steps=40,seed=1",
+        ],
+        [
+            "record.rrd=False,scenario.max_steps=40,seed=0",
+            "record.rrd=False,scenario.max_steps=40,seed=1",
+        ],
+    ]
+
+    first = folders[1]  # the folder of commands[0]
+    stamps = {p: p.stat().st_mtime_ns for p in first.glob("*/run.mcap")}
+    assert len(stamps) == 2
+    # the same overrides, in another order, and a Hydra override that does not name the sweep
+    again = cli.sweep(*reversed(commands[0]), "hydra.job.chdir=false", sweep_dir=None)
+    assert again.returncode == 0, output(again)
+    assert sorted(multirun.iterdir()) == folders
+    assert {p: p.stat().st_mtime_ns for p in first.glob("*/run.mcap")} == stamps  # not redone
+    sweep_files = [json.loads((f / "sweep.json").read_text())["jobs"] for f in folders]
+    assert sweep_files == [2, 2]
+
+
+def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(cli: Cli) -> None:
+    folder = cli.sweep_dir
+    grid = ("seed=range(0,6)", "scenario.max_steps=150", "record.rrd=false")
+    process = cli.start("-m", *grid)
+    deadline = time.monotonic() + 120
+    while len(list(folder.glob("*/run.json"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    interrupt(process)
+    finished = {
+        p.parent.name: p.parent.joinpath("run.mcap").read_bytes() for p in folder.glob("*/run.json")
+    }
+    assert 2 <= len(finished) < 6
+    stamps = {name: (folder / name / "run.mcap").stat().st_mtime_ns for name in finished}
+
+    result = cli.sweep(*grid)
+    assert result.returncode == 0, result.stderr
+    assert len(list(folder.glob("*/run.json"))) == 6
+    for name, data in finished.items():
+        assert (folder / name / "run.mcap").read_bytes() == data
+        assert (folder / name / "run.mcap").stat().st_mtime_ns == stamps[name]
+        assert "skipped: complete" in (folder / name / "run.log").read_text()
+    assert (runs_table(folder)["status"] == "complete").all()
+
+
+def test_a_stale_failure_is_cleared_when_the_run_is_complete(cli: Cli) -> None:
+    folder = cli.sweep_dir
+    grid = ("seed=0", *QUICK)
+    assert cli.sweep(*grid).returncode == 0
+    (job,) = folder.glob("*/run.json")
+    (job.parent / "failed.json").write_text('{"error": "from an earlier attempt"}')
+    again = cli.sweep(*grid)
+    assert again.returncode == 0, again.stderr
+    assert not (job.parent / "failed.json").exists()
+    assert (runs_table(folder)["status"] == "complete").all()
+
+
+def test_a_job_whose_outputs_went_missing_is_redone(cli: Cli) -> None:
+    folder = cli.sweep_dir
+    grid = ("seed=0", *QUICK)
+    assert cli.sweep(*grid).returncode == 0
+    (job,) = folder.glob("*/run.json")
+    (job.parent / "run.mcap").unlink()
+    assert cli.sweep(*grid).returncode == 0
+    assert (job.parent / "run.mcap").exists()
+    assert "redoing an incomplete run" in (job.parent / "run.log").read_text()
+
+
+def test_a_job_running_in_another_process_is_left_alone(cli: Cli) -> None:
+    folder = cli.sweep_dir
+    grid = ("seed=0,1", *QUICK)
+    job = folder / "record.rrd=False,scenario.max_steps=40,seed=0"
+    job.mkdir(parents=True)
+    (job / "run.mcap").write_bytes(b"being written by another process")
+    with (job / ".lock").open("a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)  # as the other process's run would
+        result = cli.sweep(*grid)
+    assert (job / "run.mcap").read_bytes() == b"being written by another process"
+    assert "skipped: running in another process" in (job / "run.log").read_text()
+    assert (folder / "record.rrd=False,scenario.max_steps=40,seed=1" / "run.json").exists()
+    assert result.returncode == 1  # the locked job is not complete: the table says so

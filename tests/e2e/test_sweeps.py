@@ -1,0 +1,81 @@
+"""Sweeps through the real CLI: the launchers agree, failures are tabled, a swept config group
+gets its table and figure."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from support.cli import Cli
+
+QUICK = ("scenario.max_steps=40", "record.rrd=false")
+METRICS = ["seed", "planner.n_directions", "steps", "arrived", "min_separation", "contacts"]
+
+
+def runs_table(folder: Path) -> pd.DataFrame:
+    return pd.read_csv(folder / "runs.csv").sort_values("run").reset_index(drop=True)
+
+
+def test_basic_and_joblib_give_the_same_runs(cli: Cli) -> None:
+    grid = ("seed=range(0,4)", "planner.n_directions=36,72", *QUICK)
+    basic = cli.sweep(*grid, sweep_dir=Path("basic"))
+    joblib = cli.sweep(*grid, "hydra/launcher=joblib", sweep_dir=Path("joblib"))
+    assert basic.returncode == 0, basic.stderr
+    assert joblib.returncode == 0, joblib.stderr
+    a, b = runs_table(cli.cwd / "basic"), runs_table(cli.cwd / "joblib")
+    assert len(a) == 8 and (a["status"] == "complete").all()
+    pd.testing.assert_frame_equal(a[METRICS], b[METRICS])
+    for job in (cli.cwd / "basic").glob("*/run.mcap"):
+        twin = cli.cwd / "joblib" / job.parent.name / "run.mcap"
+        assert job.read_bytes() == twin.read_bytes(), job.parent.name
+    summary = pd.read_csv(cli.cwd / "basic" / "summary.csv")
+    assert summary["planner.n_directions"].tolist() == [36, 72]
+    assert summary["runs"].tolist() == [4, 4]
+
+
+def test_a_failing_job_does_not_lose_the_others(cli: Cli) -> None:
+    folder = cli.sweep_dir
+    # gap=50 is valid config but no scenario can be built from it: it fails only at run time
+    result = cli.sweep("seed=0,1", "scenario.obstacles.gap=2,50", *QUICK)
+    assert result.returncode == 1
+    assert "Traceback" not in result.stdout + result.stderr
+    assert "scenario.obstacles: placed only" in result.stderr
+    runs = runs_table(folder)
+    assert len(runs) == 4
+    failed = runs[runs["status"] == "failed"]
+    assert len(failed) == 2 and failed["reason"].str.contains("scenario.obstacles").all()
+    assert (runs[runs["status"] == "complete"]["scenario.obstacles.gap"] == 2).all()
+    assert (folder / "summary.parquet").exists()
+    again = cli.stage("aggregate", folder)
+    assert again.returncode == 0 and "failed" in again.stdout
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs the [ray] extra")
+def test_a_small_ray_sweep_on_a_local_ray(cli: Cli) -> None:
+    grid = ("seed=0,1", *QUICK)
+    basic = cli.sweep(*grid, sweep_dir=Path("basic"))
+    ray = cli.sweep(
+        *grid,
+        "hydra/launcher=ray",
+        "+hydra.launcher.ray.init.num_cpus=2",
+        "+hydra.launcher.ray.init.include_dashboard=false",
+        sweep_dir=Path("ray"),
+    )
+    assert basic.returncode == 0, basic.stderr
+    assert ray.returncode == 0, ray.stderr
+    pd.testing.assert_frame_equal(
+        runs_table(cli.cwd / "basic")[METRICS[:1] + METRICS[2:]],
+        runs_table(cli.cwd / "ray")[METRICS[:1] + METRICS[2:]],
+    )
+
+
+def test_sweeping_a_config_group_gives_its_table_and_figure(cli: Cli) -> None:
+    folder = cli.sweep_dir
+    result = cli.sweep("planner=paper,passino", "seed=0,1", *QUICK)
+    assert result.returncode == 0, result.stderr
+    assert "Warning" not in result.stderr
+    summary = pd.read_csv(folder / "summary.csv")
+    assert sorted(summary["planner"]) == ["paper", "passino"]
+    assert (folder / "figures" / "success_by_planner.png").stat().st_size > 10_000
