@@ -8,10 +8,10 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-import pandas as pd
 import pytest
 from matplotlib.image import imread
 from support.cli import Cli, Result, troop
+from support.tables import sweep_table
 
 RUNS = {
     "two_groups": ("scenario=two_groups", "scenario.max_steps=40", "record.rrd=false"),
@@ -142,36 +142,6 @@ def test_does_not_import_the_simulator(cli: Cli) -> None:
 
 
 # --- the sweep figure ---------------------------------------------------------------------------
-
-
-def sweep_table() -> pd.DataFrame:
-    """Two values of planner.n_directions, 5 seeds each, and a failed run that must not count
-    (its value 999 appears nowhere else)."""
-    rows = [
-        {
-            "run": f"sweep/{n}/{seed}",
-            "status": "complete",
-            "reason": "all arrived",
-            "seed": seed,
-            "planner.n_directions": n,
-            "success": seed < (2 if n == 8 else 5),
-            "makespan": float(100 + 10 * seed + n),
-        }
-        for n in (8, 72)
-        for seed in range(5)
-    ]
-    rows.append(
-        {
-            "run": "sweep/999/0",
-            "status": "failed",
-            "reason": "ValueError: boom",
-            "seed": 0,
-            "planner.n_directions": 999,
-            "success": None,
-            "makespan": None,
-        }
-    )
-    return pd.DataFrame(rows)
 
 
 @pytest.fixture

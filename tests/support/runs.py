@@ -10,10 +10,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hydra import compose, initialize_config_module
-from hydra.core.global_hydra import GlobalHydra
 
-from troop.app.configs import load_config, resolved_config
+from troop.app import configs
 from troop.app.lifecycle import record_run
 from troop.app.recorders import make_header
 from troop.config.schema import Config, PlannerConfig
@@ -31,13 +29,8 @@ from troop.record.recorder import Recorder, RunHeader, RunOutcome
 def composed(*overrides: str) -> tuple[Config, dict[str, Any]]:
     """The checked Config of `python -m troop.run OVERRIDES...` and its resolved form (what the
     log holds as troop.config)."""
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_module(version_base="1.3", config_module="troop.conf"):
-            cfg = compose("config", overrides=list(overrides))
-    finally:
-        GlobalHydra.instance().clear()
-    return load_config(cfg), resolved_config(cfg)
+    cfg = configs.composed(*overrides)
+    return configs.load_config(cfg), configs.resolved_config(cfg)
 
 
 def simulated(
@@ -132,3 +125,23 @@ def record(
     steps = simulate(scenario, planner, stream(config.seed, "perturbation"))
     tally, outcome = record_run(steps, lambda: header, recorders, log)
     return Run(config, scenario, header, kept, tally, outcome, folder)
+
+
+class Interrupt:
+    """A recorder that raises KeyboardInterrupt when handed step `at`, as Ctrl-C would inside
+    the loop."""
+
+    path: Path | None = None
+
+    def __init__(self, at: int) -> None:
+        self.at = at
+
+    def start(self, header: RunHeader) -> None:
+        pass
+
+    def record(self, step: StepRecord) -> None:
+        if step.step == self.at:
+            raise KeyboardInterrupt
+
+    def close(self, outcome: RunOutcome) -> None:
+        pass

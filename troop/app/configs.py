@@ -89,13 +89,17 @@ def recording_id(scenario: str, seed: int, resolved: dict[str, Any]) -> str:
     return f"{scenario}-seed{seed}-{digest(simulated)[:8]}"
 
 
-def compose_config(*overrides: str) -> Config:
-    """The checked Config that `python -m troop.run OVERRIDES...` would run, composed in-process
-    (for studies, benchmarks and tests; Hydra's global state is cleared before and after)."""
+def composed(*overrides: str) -> DictConfig:
+    """The config `python -m troop.run OVERRIDES...` composes (without Hydra's section), composed
+    in-process: for studies, benchmarks and tests (Hydra's global state is cleared around it)."""
     GlobalHydra.instance().clear()
     try:
         with initialize_config_module(version_base="1.3", config_module="troop.conf"):
-            cfg = compose("config", overrides=list(overrides))
+            return compose("config", overrides=list(overrides))
     finally:
         GlobalHydra.instance().clear()
-    return load_config(cfg)
+
+
+def compose_config(*overrides: str) -> Config:
+    """The checked Config that `python -m troop.run OVERRIDES...` would run."""
+    return load_config(composed(*overrides))

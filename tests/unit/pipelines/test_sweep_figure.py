@@ -13,41 +13,12 @@ import pytest
 from matplotlib.axes import Axes
 from matplotlib.container import ErrorbarContainer
 from scipy import stats
+from support.tables import sweep_table
 
 from pipelines.stats import wilson
 from pipelines.sweep_figure import TableError, complete_rows, summarise, sweep_figure
 
 BY = "planner.n_directions"
-
-
-def sweep_table() -> pd.DataFrame:
-    """Two values of planner.n_directions, 5 seeds each, and a failed run that must not count
-    (its value 999 appears nowhere else)."""
-    rows = [
-        {
-            "run": f"sweep/{n}/{seed}",
-            "status": "complete",
-            "reason": "all arrived",
-            "seed": seed,
-            "planner.n_directions": n,
-            "success": seed < (2 if n == 8 else 5),
-            "makespan": float(100 + 10 * seed + n),
-        }
-        for n in (8, 72)
-        for seed in range(5)
-    ]
-    rows.append(
-        {
-            "run": "sweep/999/0",
-            "status": "failed",
-            "reason": "ValueError: boom",
-            "seed": 0,
-            "planner.n_directions": 999,
-            "success": None,
-            "makespan": None,
-        }
-    )
-    return pd.DataFrame(rows)
 
 
 def by_hand_wilson(p: float, n: int) -> tuple[float, float]:

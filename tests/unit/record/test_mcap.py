@@ -9,31 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from support.mcap_log import log_time, read_log, stamp_ns
-from support.runs import Run, composed, record
+from support.runs import Interrupt, Run, composed, record
 
-from troop.core.state import StepRecord
 from troop.log_contract import COSTS, GOALS, LOG_FILE, OBSTACLE_MAP, OBSTACLES, POSES, TERMS
 from troop.record.mcap.recorder import McapRecorder
-from troop.record.recorder import RunHeader, RunOutcome
-
-
-class Interrupt:
-    """Raises KeyboardInterrupt when handed step `at`, as Ctrl-C would inside the loop."""
-
-    path: Path | None = None
-
-    def __init__(self, at: int) -> None:
-        self.at = at
-
-    def start(self, header: RunHeader) -> None:
-        pass
-
-    def record(self, step: StepRecord) -> None:
-        if step.step == self.at:
-            raise KeyboardInterrupt
-
-    def close(self, outcome: RunOutcome) -> None:
-        pass
 
 
 @pytest.fixture(scope="module")

@@ -16,34 +16,13 @@ import pyarrow as pa
 import pytest
 import rerun as rr
 from support.rrd import entities, read, read_bars, read_points, read_scalars, static_rows, verify
-from support.runs import Run, composed, record
+from support.runs import Interrupt, Run, composed, record
 
 from troop.config.schema import ContourPlannerConfig
 from troop.core.geometry import unit_vectors
 from troop.core.planners.contour import contour_angles
-from troop.core.state import StepRecord
 from troop.log_contract import RECORDING_FILE, TERMS
-from troop.record.recorder import RunHeader, RunOutcome
 from troop.record.rerun.recorder import RerunRecorder
-
-
-class Interrupt:
-    """Raises KeyboardInterrupt when handed step `at`, as Ctrl-C would inside the loop."""
-
-    path: Path | None = None
-
-    def __init__(self, at: int) -> None:
-        self.at = at
-
-    def start(self, header: RunHeader) -> None:
-        pass
-
-    def record(self, step: StepRecord) -> None:
-        if step.step == self.at:
-            raise KeyboardInterrupt
-
-    def close(self, outcome: RunOutcome) -> None:
-        pass
 
 
 def rrd(run: Run) -> Path:
