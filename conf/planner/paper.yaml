@@ -1,6 +1,6 @@
 # The paper's planner (Section 4): sum of Gaussians, Euclidean goal distance, one-sided perturbation.
 defaults:
-  - contour_schema       # typed by troop.config.schema.ContourPlannerConfig
+  - /contour_planner_schema@_here_   # typed by troop.config.schema.ContourPlannerConfig
   - _self_
 
 n_directions: 72       # N contour points

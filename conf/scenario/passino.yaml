@@ -1,7 +1,6 @@
 # @package _global_
 # Passino's "Vehicle guidance for obstacle avoidance example" (version 1/25/01), exactly.
 defaults:
-  - /base/scenario@scenario
   - override /planner: passino
   - _self_
 

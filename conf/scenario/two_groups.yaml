@@ -1,9 +1,5 @@
 # Section 4 of the paper: four vehicles in two groups of two, two goals in the upper quadrants,
 # eight random obstacles between them. Tuned so that >= 95 of seeds 0..99 succeed (README).
-defaults:
-  - /base/scenario@_here_
-  - _self_
-
 name: two_groups
 workspace: {lower: [-15.0, -15.0], upper: [15.0, 15.0]}
 starts: [[-4.5, -12.0], [-1.5, -12.0], [1.5, -12.0], [4.5, -12.0]]

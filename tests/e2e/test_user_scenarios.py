@@ -10,14 +10,13 @@ from support.mcap_log import read_log
 
 
 def test_own_scenario_from_config_dir(cli: Cli) -> None:
-    """The copy keeps the shipped file's `defaults: [/base/scenario@_here_]`, so it starts from
-    the same base values; it changes its name and its max_steps."""
+    """The copy starts from the same base values (the `scenario` section of conf/config.yaml);
+    it changes its name and its max_steps."""
     shipped = (PROJECT / "conf" / "scenario" / "two_groups.yaml").read_text()
-    assert "/base/scenario@_here_" in shipped
     mine = re.sub(r"^name: two_groups", "name: mine", shipped, flags=re.M)
     if re.search(r"^max_steps: ", mine, flags=re.M):
         mine = re.sub(r"^max_steps: \d+", "max_steps: 20", mine, flags=re.M)
-    else:  # two_groups takes max_steps from conf/base/scenario.yaml: set it here
+    else:  # two_groups takes max_steps from conf/config.yaml's base values: set it here
         mine += "max_steps: 20\n"
     assert mine.count("mine") == 1 and "max_steps: 20" in mine
     (cli.cwd / "myconf" / "scenario").mkdir(parents=True)
@@ -29,7 +28,7 @@ def test_own_scenario_from_config_dir(cli: Cli) -> None:
     log = read_log(cli.run_dir / "run.mcap")
     assert log.config["scenario"]["name"] == "mine"
     assert log.status["steps"] == 20
-    assert log.config["scenario"]["safe_distance"] == 0.8  # from conf/base/scenario.yaml
+    assert log.config["scenario"]["safe_distance"] == 0.8  # a base value, from conf/config.yaml
     assert log.config["scenario"]["starts"] == [
         [-4.5, -12.0],
         [-1.5, -12.0],

@@ -71,9 +71,17 @@ def hand_header(
     workspace = scenario.world.workspace
     points, size = map_grid(workspace, map_cells)
     field = obstacle_map(points, scenario.world.obstacles, ObstacleCombine.sum)
+    angles = contour_angles(planner["n_directions"])
+    keys = ("contour_radius", "w_obstacle", "obstacle_combine", "obstacle_cutoff", "w_goal")
+    keys += ("goal_cost", "w_neighbour", "neighbour_width", "neighbour_cutoff")
     return RunHeader(
         scenario=scenario,
-        contour=Contour(contour_angles(planner["n_directions"]), planner["contour_radius"]),
+        contour=Contour(angles, planner["contour_radius"]),
+        planner_metadata={
+            "contour_angles": angles.tolist(),
+            **{key: planner[key] for key in keys},
+            "neighbour_prediction": "last position plus last displacement",
+        },
         obstacle_map=ObstacleMap(field.astype(np.float32), workspace.lower, size),
         config=config,
         cost_vehicles=np.arange(scenario.n_vehicles),

@@ -1,8 +1,9 @@
 """From Hydra's composed config to a checked, typed `Config`; the shipped configs' location.
 
 The schema (`troop.config.schema`) is registered in Hydra's ConfigStore: `troop_schema` types the
-primary config, and each planner schema is a node of the `planner` group that the group's
-options extend (`defaults: [contour_schema]`), so an option's keys are typed by its planner.
+primary config, and each planner's schema is a root-level node (`<name>_planner_schema`, not an
+option of the `planner` group) that the group's options extend
+(`defaults: [/contour_planner_schema@_here_]`), so an option's keys are typed by its planner.
 """
 
 from __future__ import annotations
@@ -20,11 +21,13 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from troop.config.rules import validate
-from troop.config.schema import Config, ContourPlannerConfig
+from troop.config.schema import Config
+from troop.core.planners import PLANNERS
 from troop.errors import UserError
 
 ConfigStore.instance().store(name="troop_schema", node=Config)
-ConfigStore.instance().store(group="planner", name="contour_schema", node=ContourPlannerConfig)
+for name, (schema, _) in PLANNERS.items():
+    ConfigStore.instance().store(name=f"{name}_planner_schema", node=schema)
 
 
 def config_path() -> str:

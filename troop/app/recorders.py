@@ -38,6 +38,7 @@ def make_header(
     return RunHeader(
         scenario=scenario,
         contour=planner.contour,
+        planner_metadata=planner.log_metadata(),
         obstacle_map=ObstacleMap(field, workspace.lower, size),
         config=resolved,
         cost_vehicles=cost_vehicles(config.record.costs, scenario.n_vehicles),

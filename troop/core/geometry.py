@@ -8,3 +8,8 @@ import numpy as np
 def unit_vectors(angles: np.ndarray) -> np.ndarray:
     """(...,) angles in the plane -> (..., 2) unit vectors [cos, sin]."""
     return np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+
+
+def sample_contour(positions: np.ndarray, directions: np.ndarray, radius: float) -> np.ndarray:
+    """(m, D) positions, (N, D) unit directions -> (m, N, D) points at `radius` around each."""
+    return positions[:, None, :] + radius * directions[None, :, :]

@@ -32,6 +32,7 @@ class RunHeader:
 
     scenario: Scenario  # the world and the troop
     contour: Contour  # the directions the logged cost vectors are indexed by
+    planner_metadata: dict[str, Any]  # the planner's parameters for troop.world (log_metadata)
     obstacle_map: ObstacleMap
     config: dict[str, Any]  # the resolved config (without Hydra's section), as logged
     cost_vehicles: np.ndarray  # (c,) ascending: the vehicles whose cost vectors are recorded

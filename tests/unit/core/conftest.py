@@ -15,7 +15,8 @@ from troop.config.schema import BoxConfig, Config, ScenarioConfig
 @pytest.fixture
 def arrival_scenario(compose_config: Callable[..., Config]) -> Callable[..., ScenarioConfig]:
     """arrival_scenario(**overrides) -> a checked ScenarioConfig: the base scenario's values
-    (conf/base/scenario.yaml) with two vehicles and no obstacles, unless overridden.
+    (the `scenario` section of conf/config.yaml) with two vehicles and no obstacles, unless
+    overridden.
 
     Vehicle 0 goes straight up from (0,0) to (0, 3.05), 0.1 per step: within 1.0 after 21 steps.
     Vehicle 1 is far away, 1.55 from its goal: within 1.0 after 6 steps.

@@ -15,7 +15,7 @@ from troop.config.schema import (
     PerturbationConfig,
     PerturbationSide,
 )
-from troop.core.geometry import unit_vectors
+from troop.core.geometry import sample_contour, unit_vectors
 from troop.core.planners import make_planner
 from troop.core.planners.base import CostTerms, Plan
 from troop.core.planners.contour import (
@@ -24,7 +24,6 @@ from troop.core.planners.contour import (
     contour_costs,
     goal_cost,
     neighbour_cost,
-    sample_contour,
 )
 from troop.core.world import Obstacles
 

@@ -66,8 +66,8 @@ def test_ctrl_c_finishes_the_log_marked_incomplete(tmp_path: Path) -> None:
 
 def test_a_start_that_fails_leaves_no_half_written_log(listed: Run, tmp_path: Path) -> None:
     path = tmp_path / LOG_FILE
-    broken = dataclasses.replace(listed.header, config={"seed": 1})  # no planner section
+    broken = dataclasses.replace(listed.header, config={"seed": {1, 2}})  # not JSON: a set
     recorder = McapRecorder(path)
-    with pytest.raises(KeyError, match="planner"):
+    with pytest.raises(TypeError, match="not JSON serializable"):
         recorder.start(broken)
     assert not path.exists()

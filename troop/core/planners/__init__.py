@@ -1,22 +1,27 @@
-"""Planners: one module per implementation of the interface in `base`, chosen by the schema of
-the `planner` config group's option (`make_planner`)."""
+"""Planners: one module per implementation of the interface in `base`.
+
+`PLANNERS` names each planner's config schema and implementation: the app registers every schema
+with Hydra (as `<name>_planner_schema`, which the `planner` group's options extend) and
+`make_planner` builds the implementation that a composed config's schema names.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
 
 from troop.config.schema import ContourPlannerConfig, PlannerConfig
 from troop.core.planners.base import Planner
 from troop.core.planners.contour import ContourPlanner
 
-IMPLEMENTATIONS: dict[type[PlannerConfig], type] = {
-    ContourPlannerConfig: ContourPlanner,  # planner=paper, planner=passino
+PLANNERS: dict[str, tuple[type[PlannerConfig], Callable[[Any], Planner]]] = {
+    "contour": (ContourPlannerConfig, ContourPlanner),  # planner=paper, planner=passino
 }
 
 
 def make_planner(config: PlannerConfig) -> Planner:
     """The planner that `config`'s schema names."""
-    try:
-        implementation = IMPLEMENTATIONS[type(config)]
-    except KeyError:
-        raise TypeError(f"no planner implements {type(config).__name__}") from None
-    planner: Planner = implementation(config)
-    return planner
+    for schema, implementation in PLANNERS.values():
+        if type(config) is schema:
+            return implementation(config)
+    raise TypeError(f"no planner implements {type(config).__name__}")

@@ -7,7 +7,7 @@ A planner is built from its config (one schema per option of the `planner` confi
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -63,4 +63,8 @@ class Planner(Protocol):
 
     def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:
         """The obstacle function this planner scores, at (..., D) points -> (...) (M_p)."""
+        ...
+
+    def log_metadata(self) -> dict[str, Any]:
+        """Its parameters, as the log's troop.world metadata holds them (JSON values)."""
         ...

@@ -8,6 +8,8 @@ Arrays: positions (m, 2), costs (m, N).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -21,11 +23,6 @@ from troop.core.world import Obstacles, obstacle_map
 def contour_angles(n_directions: int) -> np.ndarray:
     """(N,) theta_m = m 2 pi / N, m = 0..N-1 (Step 1)."""
     return np.arange(n_directions) * (2.0 * np.pi / n_directions)
-
-
-def sample_contour(positions: np.ndarray, directions: np.ndarray, radius: float) -> np.ndarray:
-    """(m, D) positions, (N, D) unit directions -> (m, N, D) contour points."""
-    return positions[:, None, :] + radius * directions[None, :, :]
 
 
 def goal_cost(
@@ -187,6 +184,23 @@ class ContourPlanner:
     ) -> Plan:
         costs = contour_costs(positions, predicted, targets, obstacles, self.config)
         return Plan(self.contour.angles[costs.chosen], costs)
+
+    def log_metadata(self) -> dict[str, Any]:
+        """The parameters a reader needs to recompute the logged cost vectors (troop.world)."""
+        c = self.config
+        return {
+            "contour_angles": self.contour.angles.tolist(),
+            "contour_radius": c.contour_radius,
+            "w_obstacle": c.w_obstacle,
+            "obstacle_combine": c.obstacle_combine.value,
+            "obstacle_cutoff": c.obstacle_cutoff,
+            "w_goal": c.w_goal,
+            "goal_cost": c.goal_cost.value,
+            "w_neighbour": c.w_neighbour,
+            "neighbour_width": c.neighbour_width,
+            "neighbour_cutoff": c.neighbour_cutoff,
+            "neighbour_prediction": "last position plus last displacement",
+        }
 
     def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:
         """M_p (eq. 12, or Passino's max) unweighted, at (..., D) points."""

@@ -29,7 +29,7 @@ from troop.record.recorder import ObstacleMap, RunHeader
 
 def world_metadata(header: RunHeader) -> dict[str, str]:
     """Everything a reader needs to recompute each logged cost, one JSON text per key."""
-    scenario, planner = header.scenario, header.config["planner"]
+    scenario = header.scenario
     workspace, obstacles = scenario.world.workspace, scenario.world.obstacles
     values = {
         "workspace": [workspace.lower.tolist(), workspace.upper.tolist()],
@@ -45,17 +45,7 @@ def world_metadata(header: RunHeader) -> dict[str, str]:
         "vehicle_radius": scenario.vehicle_radius,
         "safe_distance": scenario.safe_distance,
         "goal_tolerance": scenario.goal_tolerance,
-        "contour_angles": header.contour.angles.tolist(),
-        "contour_radius": planner["contour_radius"],
-        "w_obstacle": planner["w_obstacle"],
-        "obstacle_combine": planner["obstacle_combine"],
-        "obstacle_cutoff": planner["obstacle_cutoff"],
-        "w_goal": planner["w_goal"],
-        "goal_cost": planner["goal_cost"],
-        "w_neighbour": planner["w_neighbour"],
-        "neighbour_width": planner["neighbour_width"],
-        "neighbour_cutoff": planner["neighbour_cutoff"],
-        "neighbour_prediction": "last position plus last displacement",
+        **header.planner_metadata,
         "dt": scenario.dt,
         "epoch_ns": EPOCH_NS,
         "n_vehicles": scenario.n_vehicles,

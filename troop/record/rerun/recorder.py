@@ -30,8 +30,7 @@ import numpy as np
 import rerun as rr
 
 from troop.config.schema import RecordConfig
-from troop.core.geometry import unit_vectors
-from troop.core.planners.contour import sample_contour
+from troop.core.geometry import sample_contour, unit_vectors
 from troop.core.state import StepRecord
 from troop.log_contract import TERMS
 from troop.record.recorder import RunHeader, RunOutcome
