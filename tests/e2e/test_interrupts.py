@@ -19,16 +19,22 @@ FIFO_WAITS = ("wait_for_partner", "fifo_open")  # Linux's wchan while open() wai
 
 @pytest.mark.parametrize("delay", [0.0, 0.15, 0.3])
 def test_ctrl_c_finishes_the_mcap_marked_incomplete(cli: Cli, delay: float) -> None:
-    """Ctrl-C `delay` s after run.mcap starts growing: a finished file, nothing lost in it."""
+    """Ctrl-C `delay` s after run.mcap has grown by a chunk of steps: a finished file, nothing
+    lost in it.
+
+    The file first grows when the recorder starts (header, schemas, metadata, written at once);
+    it grows again only when a chunk of messages (poses and costs) is flushed: only then is the
+    run surely past its first step.
+    """
     mcap = cli.run_dir / "run.mcap"
     process = cli.start(*LONG)
     try:
-        deadline, first = time.monotonic() + 60, None
-        while first is None or mcap.stat().st_size <= first:
+        deadline, started = time.monotonic() + 60, None
+        while started is None or mcap.stat().st_size <= started:
             assert process.poll() is None, "the long run ended before it was interrupted"
-            assert time.monotonic() < deadline, "run.mcap did not appear and grow within 60 s"
-            if first is None and mcap.exists():
-                first = mcap.stat().st_size
+            assert time.monotonic() < deadline, "run.mcap did not grow by a chunk within 60 s"
+            if started is None and mcap.exists() and mcap.stat().st_size > 0:
+                started = mcap.stat().st_size  # the recorder has started
             time.sleep(0.05)
         time.sleep(delay)
     except BaseException:

@@ -27,7 +27,9 @@ def test_basic_and_joblib_give_the_same_runs(cli: Cli) -> None:
     a, b = runs_table(cli.cwd / "basic"), runs_table(cli.cwd / "joblib")
     assert len(a) == 8 and (a["status"] == "complete").all()
     pd.testing.assert_frame_equal(a[METRICS], b[METRICS])
-    for job in (cli.cwd / "basic").glob("*/run.mcap"):
+    logs = sorted((cli.cwd / "basic").glob("*/run.mcap"))
+    assert len(logs) == 8  # every job's log is compared
+    for job in logs:
         twin = cli.cwd / "joblib" / job.parent.name / "run.mcap"
         assert job.read_bytes() == twin.read_bytes(), job.parent.name
     summary = pd.read_csv(cli.cwd / "basic" / "summary.csv")

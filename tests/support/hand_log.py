@@ -13,7 +13,8 @@ from mcap.writer import Writer
 from troop.config.schema import ClampAt, ObstacleCombine
 from troop.core.planners.base import Contour, CostTerms
 from troop.core.planners.contour import contour_angles
-from troop.core.state import Scenario, StepRecord, TroopState
+from troop.core.scenario import Scenario
+from troop.core.state import StepRecord, TroopState
 from troop.core.world import Obstacles, Workspace, World, map_grid, obstacle_map
 from troop.log_contract import LOG_FILE
 from troop.record.mcap.recorder import McapRecorder

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -10,9 +9,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
-from troop.record.rerun.sinks import viewer_executable
-
-RERUN = viewer_executable() or "rerun"
+from support.cli import rerun
 
 
 def read(path: Path, entity: str, component: str) -> tuple[np.ndarray, list[Any]]:
@@ -62,7 +59,5 @@ def entities(path: Path) -> set[str]:
 
 def verify(path: Path) -> None:
     """`rerun rrd verify`: the file is a valid recording."""
-    done = subprocess.run(
-        [RERUN, "rrd", "verify", str(path)], capture_output=True, text=True, timeout=60
-    )
+    done = rerun("rrd", "verify", path, timeout=60)
     assert done.returncode == 0, done.stderr

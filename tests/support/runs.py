@@ -18,9 +18,9 @@ from troop.config.schema import Config, PlannerConfig
 from troop.core.loop import RunTally, simulate
 from troop.core.planners import make_planner
 from troop.core.planners.base import CostTerms
-from troop.core.scenario import build_scenario
+from troop.core.scenario import Scenario, build_scenario
 from troop.core.seeding import stream
-from troop.core.state import Scenario, StepRecord
+from troop.core.state import StepRecord
 from troop.log_contract import LOG_FILE, RECORDING_FILE
 from troop.record.mcap.recorder import McapRecorder
 from troop.record.recorder import Recorder, RunHeader, RunOutcome

@@ -11,7 +11,7 @@ import numpy as np
 
 from troop.config.schema import Config, CostsConfig, CostSelection, RecordConfig, Viewer
 from troop.core.planners.base import Planner
-from troop.core.state import Scenario
+from troop.core.scenario import Scenario
 from troop.core.world import map_grid
 from troop.errors import UserError
 from troop.log_contract import LOG_FILE, RECORDING_FILE

@@ -10,9 +10,8 @@ import numpy as np
 from troop.config.schema import Config
 from troop.core.loop import RunTally, min_separation, simulate
 from troop.core.planners import make_planner
-from troop.core.scenario import build_scenario
+from troop.core.scenario import Scenario, build_scenario
 from troop.core.seeding import stream
-from troop.core.state import Scenario
 from troop.core.world import core_distances
 
 

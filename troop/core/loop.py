@@ -17,7 +17,8 @@ from troop.config.schema import ClampAt, PerturbationConfig
 from troop.core.behaviour import draw_perturbation, safe_distance_shift
 from troop.core.geometry import unit_vectors
 from troop.core.planners.base import Plan, Planner
-from troop.core.state import Scenario, StepRecord, TroopState
+from troop.core.scenario import Scenario
+from troop.core.state import StepRecord, TroopState
 
 
 def initial_state(scenario: Scenario) -> TroopState:

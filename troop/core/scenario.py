@@ -1,16 +1,42 @@
-"""Build a `Scenario` from its config and the seed: layout, random obstacles, random speeds."""
+"""A `Scenario` (everything fixed for a run) and how it is built from its config and the seed:
+layout, random obstacles, random speeds."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from troop.config.schema import BoxConfig, LayoutConfig, ObstaclesConfig, ScenarioConfig
+from troop.config.schema import BoxConfig, ClampAt, LayoutConfig, ObstaclesConfig, ScenarioConfig
 from troop.core.seeding import stream
-from troop.core.state import Scenario
 from troop.core.world import Obstacles, Workspace, World
 from troop.errors import ScenarioError
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything fixed for a run: the world and the troop's starts, goals and steps."""
+
+    name: str
+    world: World
+    goals: np.ndarray  # (g, D) goal points
+    starts: np.ndarray  # (m, D)
+    targets: np.ndarray  # (m, D) each vehicle's own goal point
+    vehicle_goal: np.ndarray  # (m,) goal index
+    vehicle_group: np.ndarray  # (m,) group index
+    steps: np.ndarray  # (m,) lambda_i
+    vehicle_radius: float
+    safe_distance: float
+    goal_tolerance: float | None  # None: no goal stop
+    core_radius: float  # in widths v_i
+    max_steps: int
+    dt: float
+    clamp_at: ClampAt
+
+    @property
+    def n_vehicles(self) -> int:
+        return len(self.starts)
 
 
 def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:

@@ -1,5 +1,5 @@
-"""The state types of a run: the scenario (fixed), the troop's state (per pose) and the record
-of each step that the loop hands out. Arrays: positions (m, D), per-vehicle values (m,)."""
+"""The state types of a run: the troop's state (per pose) and the record of each step that the
+loop hands out. Arrays: positions (m, D), per-vehicle values (m,)."""
 
 from __future__ import annotations
 
@@ -7,34 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from troop.config.schema import ClampAt
 from troop.core.planners.base import CostTerms
-from troop.core.world import World
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """Everything fixed for a run: the world and the troop's starts, goals and steps."""
-
-    name: str
-    world: World
-    goals: np.ndarray  # (g, D) goal points
-    starts: np.ndarray  # (m, D)
-    targets: np.ndarray  # (m, D) each vehicle's own goal point
-    vehicle_goal: np.ndarray  # (m,) goal index
-    vehicle_group: np.ndarray  # (m,) group index
-    steps: np.ndarray  # (m,) lambda_i
-    vehicle_radius: float
-    safe_distance: float
-    goal_tolerance: float | None  # None: no goal stop
-    core_radius: float  # in widths v_i
-    max_steps: int
-    dt: float
-    clamp_at: ClampAt
-
-    @property
-    def n_vehicles(self) -> int:
-        return len(self.starts)
 
 
 @dataclass(frozen=True)

@@ -8,13 +8,13 @@ header to every recorder; `troop.app.lifecycle` closes every recorder whatever t
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
 from troop.core.planners.base import Contour
-from troop.core.state import Scenario, StepRecord
+from troop.core.scenario import Scenario
+from troop.core.state import StepRecord
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,6 @@ class RunOutcome:
 
 
 class Recorder(Protocol):
-    path: Path | None  # the file it writes, if any
-
     def start(self, header: RunHeader) -> None:
         """Open the output and write the static content; the output exists once this returns."""
 

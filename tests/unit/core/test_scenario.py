@@ -19,8 +19,7 @@ from troop.config.schema import (
     ObstacleSpec,
     ScenarioConfig,
 )
-from troop.core.scenario import build_scenario
-from troop.core.state import Scenario
+from troop.core.scenario import Scenario, build_scenario
 from troop.errors import ScenarioError
 
 PASSINO_OBSTACLES = [

@@ -49,10 +49,9 @@ class McapRecorder:
     """Streams a run into `path` (claimed by the app, still empty); `close` finishes the file."""
 
     def __init__(self, path: Path) -> None:
-        self.path: Path | None = path
+        self.path = path
 
     def start(self, header: RunHeader) -> None:
-        assert self.path is not None
         self.header = header
         self.dt = header.scenario.dt
         self.file = self.path.open("wb")
@@ -113,7 +112,9 @@ class McapRecorder:
             "reason": json.dumps(outcome.reason),
         }
         try:
-            self.writer.add_metadata(STATUS, status)
-            self.writer.finish()
+            try:
+                self.writer.add_metadata(STATUS, status)
+            finally:
+                self.writer.finish()  # the summary and footer, whatever happened to the status
         finally:
             self.file.close()
