@@ -36,17 +36,29 @@ MAP_FIELD = "M_p"  # the Grid's one FLOAT32 field: eq. (12) over the workspace, 
 
 # --- the cost vectors (troop.CostVectors) -----------------------------------------------------
 TERMS = ("goal", "obstacle", "neighbour", "composite")  # weighted terms; composite is their sum
-COST_MESSAGE = "troop.CostVectors"  # per step: timestamp = 1, step = 2, vehicles = 3 (repeated)
-VEHICLE_COSTS = "troop.VehicleCosts"  # per vehicle: TERMS = 1..4 (repeated float, length N),
-COST_FIELDS = {"chosen": 5, "arrived": 6, "vehicle": 7}  # fixed32, bool, fixed32
+COST_MESSAGE = "troop.CostVectors"  # one per step
+COST_MESSAGE_FIELDS = {"timestamp": 1, "step": 2, "vehicles": 3}  # vehicles: repeated entries
+VEHICLE_COSTS = "troop.VehicleCosts"  # one entry per recorded vehicle
+VEHICLE_COSTS_FIELDS = {  # the terms: repeated float (length N); chosen, vehicle: fixed32
+    **{term: number for number, term in enumerate(TERMS, start=1)},
+    "chosen": 5,
+    "arrived": 6,  # bool
+    "vehicle": 7,
+}
 
 # --- metadata records (one JSON text per key) -------------------------------------------------
 WORLD = "troop.world"  # everything needed to recompute every logged cost from the file alone
 CONFIG = "troop.config"  # the resolved config without Hydra's section, one key per entry
-STATUS = "troop.status"  # status, steps (K), reason
+STATUS = "troop.status"  # STATUS_FIELDS
+STATUS_FIELDS = ("status", "steps", "reason")  # COMPLETE or INCOMPLETE, K, why it ended
 
 COMPLETE, INCOMPLETE = "complete", "incomplete"  # troop.status `status`
 ALL_ARRIVED, MAX_STEPS = "all arrived", "max_steps"  # troop.status `reason` of a complete run
+FAILED = "failed"  # the aggregate's status of a run without a readable log (or a failed job)
+
+# --- tables and figures the pipelines write -------------------------------------------------
+RUNS_TABLE, SUMMARY_TABLE = "runs", "summary"  # .parquet and .csv in a sweep folder
+FIGURES_FOLDER = "figures"  # beside a run's log, or in a sweep folder
 
 # --- colours ----------------------------------------------------------------------------------
 GROUP_COLOURS = (  # matplotlib's tab10 as 8-bit RGB: a group looks the same in every output

@@ -21,7 +21,15 @@ from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.timestamp_pb2 import Timestamp
 
 from troop.core.state import StepRecord
-from troop.log_contract import EPOCH_NS, FRAME, MAP_FIELD, group_colour
+from troop.log_contract import (
+    COST_MESSAGE_FIELDS,
+    EPOCH_NS,
+    FRAME,
+    MAP_FIELD,
+    TERMS,
+    VEHICLE_COSTS_FIELDS,
+    group_colour,
+)
 from troop.record.mcap import wire
 from troop.record.mcap.schema import CostVectors
 from troop.record.recorder import ObstacleMap, RunHeader
@@ -142,16 +150,14 @@ def cost_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> byte
     """troop.CostVectors of step k for `vehicles` (indices), their entries encoded as one block."""
     c = step.costs
     assert c is not None, "the final pose has no cost vectors"
+    field = VEHICLE_COSTS_FIELDS
     columns = [
-        wire.packed_floats(1, c.goal[vehicles]),
-        wire.packed_floats(2, c.obstacle[vehicles]),
-        wire.packed_floats(3, c.neighbour[vehicles]),
-        wire.packed_floats(4, c.composite[vehicles]),
-        wire.fixed32s(5, c.chosen[vehicles]),
-        wire.bools(6, step.arrived[vehicles]),
-        wire.fixed32s(7, vehicles),
+        *(wire.packed_floats(field[term], getattr(c, term)[vehicles]) for term in TERMS),
+        wire.fixed32s(field["chosen"], c.chosen[vehicles]),
+        wire.bools(field["arrived"], step.arrived[vehicles]),
+        wire.fixed32s(field["vehicle"], vehicles),
     ]
-    entries = wire.submessages(3, np.hstack(columns))
+    entries = wire.submessages(COST_MESSAGE_FIELDS["vehicles"], np.hstack(columns))
     header = CostVectors(timestamp=stamp, step=step.step).SerializeToString()
     return header + entries.tobytes()
 

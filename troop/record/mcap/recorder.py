@@ -30,6 +30,7 @@ from troop.log_contract import (
     OBSTACLES,
     POSES,
     STATUS,
+    STATUS_FIELDS,
     WORLD,
 )
 from troop.record.mcap import messages
@@ -106,11 +107,8 @@ class McapRecorder:
             self.write(COSTS, k, messages.cost_bytes(self.stamp(k), step, vehicles))
 
     def close(self, outcome: RunOutcome) -> None:
-        status = {
-            "status": json.dumps(COMPLETE if outcome.complete else INCOMPLETE),
-            "steps": json.dumps(outcome.steps),
-            "reason": json.dumps(outcome.reason),
-        }
+        values = (COMPLETE if outcome.complete else INCOMPLETE, outcome.steps, outcome.reason)
+        status = {key: json.dumps(value) for key, value in zip(STATUS_FIELDS, values, strict=True)}
         try:
             try:
                 self.writer.add_metadata(STATUS, status)

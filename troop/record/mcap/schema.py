@@ -10,7 +10,13 @@ from __future__ import annotations
 
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2
 
-from troop.log_contract import COST_FIELDS, COST_MESSAGE, TERMS, VEHICLE_COSTS
+from troop.log_contract import (
+    COST_MESSAGE,
+    COST_MESSAGE_FIELDS,
+    TERMS,
+    VEHICLE_COSTS,
+    VEHICLE_COSTS_FIELDS,
+)
 
 FILE_NAME = "troop/CostVectors.proto"
 _F = descriptor_pb2.FieldDescriptorProto
@@ -26,24 +32,29 @@ def _file_descriptor() -> descriptor_pb2.FileDescriptorProto:
         dependency=[timestamp_pb2.DESCRIPTOR.name],
     )
     vehicle = proto.message_type.add(name=vehicle_name)
-    for number, name in enumerate(TERMS, start=1):
-        vehicle.field.add(name=name, number=number, type=_F.TYPE_FLOAT, label=_F.LABEL_REPEATED)
-    for name, number in COST_FIELDS.items():
+    for name, number in VEHICLE_COSTS_FIELDS.items():
+        repeated = name in TERMS
         vehicle.field.add(
-            name=name, number=number, type=_FIELD_TYPES[name], label=_F.LABEL_OPTIONAL
+            name=name,
+            number=number,
+            type=_F.TYPE_FLOAT if repeated else _FIELD_TYPES[name],
+            label=_F.LABEL_REPEATED if repeated else _F.LABEL_OPTIONAL,
         )
+    fields = COST_MESSAGE_FIELDS
     costs = proto.message_type.add(name=COST_MESSAGE.partition(".")[2])
     costs.field.add(
         name="timestamp",
-        number=1,
+        number=fields["timestamp"],
         type=_F.TYPE_MESSAGE,
         type_name=".google.protobuf.Timestamp",
         label=_F.LABEL_OPTIONAL,
     )
-    costs.field.add(name="step", number=2, type=_F.TYPE_UINT32, label=_F.LABEL_OPTIONAL)
+    costs.field.add(
+        name="step", number=fields["step"], type=_F.TYPE_UINT32, label=_F.LABEL_OPTIONAL
+    )
     costs.field.add(
         name="vehicles",
-        number=3,
+        number=fields["vehicles"],
         type=_F.TYPE_MESSAGE,
         type_name=f".{VEHICLE_COSTS}",
         label=_F.LABEL_REPEATED,

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from troop.log_contract import COMPLETE, INCOMPLETE, TERMS
+from troop.log_contract import COMPLETE, INCOMPLETE, STATUS_FIELDS, TERMS
 from troop.record.recorder import RunHeader, RunOutcome
 from troop.record.rerun.style import (
     MAP_COLORMAP,
@@ -167,8 +167,8 @@ def log_status(stream: rr.RecordingStream, header: RunHeader, outcome: RunOutcom
     stream.log("/run/status", text, static=True)
     values: dict[str, Any]  # AnyValues' keyword arguments
     if outcome is None:
-        values = {"status": INCOMPLETE, "steps": -1, "reason": "running"}
+        fields: tuple[object, ...] = (INCOMPLETE, -1, "running")
     else:
-        status = COMPLETE if outcome.complete else INCOMPLETE
-        values = {"status": status, "steps": outcome.steps, "reason": outcome.reason}
+        fields = (COMPLETE if outcome.complete else INCOMPLETE, outcome.steps, outcome.reason)
+    values = dict(zip(STATUS_FIELDS, fields, strict=True))
     stream.send_property("status", rr.AnyValues(**values))

@@ -6,7 +6,7 @@ from typing import Final
 
 import numpy as np
 
-from troop.log_contract import GROUP_COLOURS
+from troop.log_contract import COMPLETE, GROUP_COLOURS, INCOMPLETE
 from troop.record.recorder import RunHeader, RunOutcome
 
 MAP_COLORMAP: Final = "magma"  # black where M_p is 0: group colours stand out
@@ -50,5 +50,5 @@ def status_text(header: RunHeader, outcome: RunOutcome | None) -> str:
     )
     if outcome is None:
         return head + "**incomplete**: running, or stopped before the recording was closed"
-    status = "complete" if outcome.complete else "incomplete"
+    status = COMPLETE if outcome.complete else INCOMPLETE
     return head + f"**{status}** after {outcome.steps} steps ({outcome.reason})"
