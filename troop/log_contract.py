@@ -13,7 +13,7 @@ RECORDING_FILE = "run.rrd"  # the Rerun recording
 TIMING_FILE = "timing.json"  # wall-clock planner time per step (kept out of the byte-stable log)
 METRICS_FILE = "metrics.json"  # run-level metrics (pipelines.metrics)
 VEHICLES_TABLE = "vehicles"  # per-vehicle metrics: vehicles.parquet and vehicles.csv
-DONE_FILE = "run.json"  # written last: the config's digest and the outputs it wrote
+DONE_FILE = "run.json"  # written last: the config's digest and the digest of every output
 FAILED_FILE = "failed.json"  # a sweep job that failed: {"error": reason}
 RUN_OUTPUTS = (  # what a run writes besides run.json (which lists those it wrote)
     LOG_FILE,
@@ -23,6 +23,13 @@ RUN_OUTPUTS = (  # what a run writes besides run.json (which lists those it wrot
     f"{VEHICLES_TABLE}.parquet",
     f"{VEHICLES_TABLE}.csv",
 )
+
+# --- run.json: what marks a run folder complete, and what it must still hold ------------------
+DONE_CONFIG = "config_digest"  # sha256 of the resolved config (troop.app.configs.digest)
+DONE_OUTPUTS = "outputs"  # {file name: {SHA256: ..., SIZE: ...}} of each output written
+DONE_WALL = "wall_seconds"  # the run's wall-clock time
+SHA256, SIZE = "sha256", "size"  # a file's digest: sha256 of its bytes (hex), their number
+# An older run.json lists its outputs by name only (no digests): nothing in it can be verified.
 
 # --- MCAP topics ------------------------------------------------------------------------------
 POSES = "/vehicles/poses"  # foxglove.PosesInFrame, one per pose k = 0..K

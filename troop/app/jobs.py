@@ -14,6 +14,7 @@ from pathlib import Path
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from pipelines.integrity import unverified
 from troop.app.configs import digest, resolved_config
 from troop.app.report import describe_line
 from troop.app.session import run
@@ -45,7 +46,7 @@ def job_outcome(cfg: DictConfig, out_dir: Path, job: str) -> str:
     if state == "other":
         return job_failed(out_dir, job, f"{out_dir} holds a run of another config")
     if state == "incomplete":
-        job_log.info("redoing an incomplete run")
+        job_log.info(f"redoing an incomplete run ({unverified(out_dir)})")
         clear_outputs(out_dir)
     try:
         return describe_line(run(cfg, out_dir, quiet=True))

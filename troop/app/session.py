@@ -2,7 +2,8 @@
 
     config -> scenario and planner -> header -> recorders -> the loop -> timing, metrics, run.json
 
-`run.json` (the config's digest and the outputs) is written last: it marks the folder complete.
+`run.json` (the config's digest, and the sha256 and size of every output) is written last: it
+marks the folder complete for as long as every output it lists is intact.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+from pipelines.integrity import digest_entries
 from troop.app.configs import digest, load_config, recording_id, resolved_config
 from troop.app.lifecycle import record_run
 from troop.app.progress import ProgressLine
@@ -32,7 +34,15 @@ from troop.core.loop import RunTally, simulate
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
 from troop.core.seeding import stream
-from troop.log_contract import DONE_FILE, METRICS_FILE, RUN_OUTPUTS, TIMING_FILE
+from troop.log_contract import (
+    DONE_CONFIG,
+    DONE_FILE,
+    DONE_OUTPUTS,
+    DONE_WALL,
+    METRICS_FILE,
+    RUN_OUTPUTS,
+    TIMING_FILE,
+)
 
 log = logging.getLogger("troop")
 
@@ -69,7 +79,9 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
         if not quiet:
             log.info(f"metrics: {out_dir / METRICS_FILE}, {out_dir / 'vehicles.parquet'}")
     wall = time.perf_counter() - started
-    outputs = sorted(p.name for p in out_dir.iterdir() if p.name in RUN_OUTPUTS)
-    done = {"config_digest": digest(resolved), "outputs": outputs, "wall_seconds": wall}
+    outputs = digest_entries(
+        out_dir, sorted(p.name for p in out_dir.iterdir() if p.name in RUN_OUTPUTS)
+    )
+    done = {DONE_CONFIG: digest(resolved), DONE_OUTPUTS: outputs, DONE_WALL: wall}
     write_json(out_dir / DONE_FILE, done)
     return tally

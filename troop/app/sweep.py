@@ -2,8 +2,9 @@
 
 A sweep folder is named after the sweep's own overrides (`sweep_name`), so re-running the same
 command resumes in the same folder while any other sweep, started when it may, gets its own.
-Each job's folder holds `run.json` once its outputs are complete (with the digest of its config),
-or `failed.json` when it failed; a re-run skips the first kind, redoes the rest.
+Each job's folder holds `run.json` once its outputs are complete (with the digest of its config
+and of every output), or `failed.json` when it failed; a re-run skips a job whose run.json
+verifies (the same config, every output it lists intact: pipelines.integrity), redoes the rest.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+from pipelines.integrity import read_recorded, unverified
 from troop.app import signals
 from troop.atomic import write_json
 from troop.log_contract import DONE_FILE as DONE
@@ -49,20 +51,16 @@ OmegaConf.register_new_resolver("troop.sweep_name", sweep_name, use_cache=True)
 
 
 def job_state(folder: Path, config_digest: str) -> str:
-    """'new', 'complete' (same config, every output still there), 'other' (another config) or
-    'incomplete'."""
-    done = folder / DONE
-    if done.exists():
-        try:
-            recorded = json.loads(done.read_text())
-        except ValueError:
-            recorded = {}
-        intact = all((folder / name).exists() for name in recorded.get("outputs", []))
-        if recorded.get("config_digest") == config_digest and intact:
+    """'new', 'complete' (same config, every output run.json lists intact: the same sha256 and
+    size), 'other' (another config) or 'incomplete' (redone: also a run.json without digests,
+    from an older troop, or one that cannot be read)."""
+    recorded = read_recorded(folder)
+    if recorded.exists:
+        if recorded.config_digest == config_digest and unverified(folder) is None:
             return "complete"
-        if recorded.get("config_digest") not in (None, config_digest):
+        if recorded.config_digest not in (None, config_digest):
             return "other"
-    leftovers = [name for name in (*RUN_OUTPUTS, FAILED) if (folder / name).exists()]
+    leftovers = [name for name in (*RUN_OUTPUTS, FAILED, DONE) if (folder / name).exists()]
     return "incomplete" if leftovers else "new"
 
 
