@@ -3,11 +3,15 @@
     python -m pipelines.aggregate SWEEP_FOLDER          # or several run folders, with --out DIR
 
 A run is a folder that holds `run.mcap` or Hydra's `.hydra/`; a sweep job that failed holds
-`failed.json` with the error. Its metrics come from its
-`metrics.json` when that is newer than its log, else from the log (and are written beside it).
-The swept parameters are the overrides in `.hydra/overrides.yaml`, their values taken from the
-run's own logged config. Failed, incomplete or corrupt runs stay in `runs.*` with their reason;
-`summary.*` is computed over complete runs, grouped by the swept parameters other than `seed`.
+`failed.json` with the error. A log that differs from the digest its run recorded in `run.json`
+(changed, truncated) is a failed run; `verified` says whether the log matched that digest (False
+for a run without one). Its metrics come from its `metrics.json` when that may be reused
+(pipelines.metrics.cached: computed from these very files), else from the log (and are written
+beside it). The swept parameters are the overrides in `.hydra/overrides.yaml`, their values
+taken from the run's own logged config. Failed, incomplete or corrupt runs stay in `runs.*` with
+their reason; a bad sidecar file (metrics.json, run.json, failed.json, timing.json,
+overrides.yaml) never stops the others' rows; `summary.*` is computed over complete runs,
+grouped by the swept parameters other than `seed`.
 """
 
 from __future__ import annotations
@@ -24,10 +28,11 @@ import pandas as pd
 import yaml
 
 from pipelines import stats
-from pipelines.metrics import VERSION, metrics
+from pipelines.integrity import mismatch, read_recorded
+from pipelines.metrics import cached_metrics
 from pipelines.read import LogError
-from troop.atomic import write_atomically
-from troop.log_contract import COMPLETE, FAILED_FILE, INCOMPLETE, LOG_FILE, METRICS_FILE
+from troop.atomic import file_digest, write_atomically
+from troop.log_contract import COMPLETE, DONE_FILE, FAILED_FILE, INCOMPLETE, LOG_FILE
 
 NUMERIC = (
     "steps",
@@ -64,17 +69,27 @@ def find_runs(paths: list[Path]) -> list[Path]:
 
 
 def overrides(folder: Path) -> dict[str, Any]:
-    """The job's own overrides (`key=value`), without Hydra's."""
+    """The job's own overrides (`key=value`), without Hydra's; none from a bad file."""
     try:
-        lines = yaml.safe_load((folder / ".hydra" / "overrides.yaml").read_text()) or []
-    except (OSError, yaml.YAMLError):
+        lines = yaml.safe_load((folder / ".hydra" / "overrides.yaml").read_bytes()) or []
+    except (OSError, ValueError, yaml.YAMLError):
+        return {}
+    if not isinstance(lines, list):
         return {}
     found = {}
     for line in lines:
         key, _, value = str(line).lstrip("+~").partition("=")
         if not key.startswith("hydra"):
-            found[key] = yaml.safe_load(value) if value else None
+            found[key] = override_value(value)
     return found
+
+
+def override_value(text: str) -> Any:
+    """An override's value as YAML reads it (its text when YAML cannot)."""
+    try:
+        return yaml.safe_load(text) if text else None
+    except yaml.YAMLError:
+        return text
 
 
 def lookup(config: dict[str, Any], key: str) -> Any:
@@ -91,14 +106,18 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     row: dict[str, Any] = {"run": str(folder)}
     failure = read_failure(folder)
     if failure is not None:
-        return {**row, **swept, "status": "failed", "reason": failure}
+        return {**row, **swept, "status": "failed", "reason": failure, "verified": False}
     try:
-        summary = cached_metrics(folder)
+        verified, summary = verified_metrics(folder)
     except LogError as error:
-        return {**row, **swept, "status": "failed", "reason": str(error)}
+        return {**row, **swept, "status": "failed", "reason": str(error), "verified": False}
+    except Exception as error:  # a log this version cannot summarise: its row, not a crash
+        reason = f"{folder}: cannot be summarised ({type(error).__name__}: {error})"
+        return {**row, **swept, "status": "failed", "reason": reason, "verified": False}
     config = summary.pop("config")
+    summary.pop("inputs", None)
     values = {key: swept_value(lookup(config, key), swept[key]) for key in swept}
-    return {**row, **values, **summary}
+    return {**row, **values, **summary, **row, "verified": verified}  # its folder now, if moved
 
 
 def swept_value(logged: Any, override: Any) -> Any:
@@ -110,23 +129,38 @@ def swept_value(logged: Any, override: Any) -> Any:
 
 
 def read_failure(folder: Path) -> str | None:
-    """The error troop wrote to failed.json for a sweep job that failed, if any."""
+    """The error troop wrote to failed.json for a sweep job that failed, if any (a failed.json
+    that cannot be read still says the job failed)."""
+    path = folder / FAILED_FILE
     try:
-        return str(json.loads((folder / FAILED_FILE).read_text())["error"])
-    except (OSError, ValueError, KeyError):
+        data = json.loads(path.read_bytes())
+    except FileNotFoundError:
         return None
+    except (OSError, ValueError, RecursionError) as error:
+        return f"the job failed; {path} is unreadable ({error})"
+    if isinstance(data, dict) and "error" in data:
+        return str(data["error"])
+    return f"the job failed; {path} holds no error"
 
 
-def cached_metrics(folder: Path) -> dict[str, Any]:
-    """metrics.json when newer than run.mcap, else computed from the log."""
-    log, cached = folder / LOG_FILE, folder / METRICS_FILE
-    if not log.exists():
-        raise LogError(f"{log}: no such file (the job did not write its log)")
-    if cached.exists() and cached.stat().st_mtime >= log.stat().st_mtime:
-        summary = json.loads(cached.read_text())
-        if summary.get("metrics_version") == VERSION:
-            return summary
-    return metrics(folder)
+def verified_metrics(folder: Path) -> tuple[bool, dict[str, Any]]:
+    """Whether the log is the one its run.json recorded, and its metrics (`cached_metrics`).
+    Raises LogError for a log that is missing, differs from run.json's digest, or is bad."""
+    log = folder / LOG_FILE
+    recorded = read_recorded(folder)
+    entry = (recorded.outputs or {}).get(LOG_FILE)
+    if not log.is_file():
+        listed = f", though {DONE_FILE} lists it" if entry is not None else ""
+        raise LogError(f"{log}: no such file (the job did not write its log{listed})")
+    try:
+        digest = file_digest(log)
+    except OSError as error:
+        raise LogError(f"{log}: unreadable ({error.strerror})") from error
+    if entry is not None:
+        reason = mismatch(log, entry, digest)
+        if reason is not None:
+            raise LogError(f"{log}: {reason}")
+    return entry is not None, cached_metrics(folder, log=digest)
 
 
 def mean_interval(values: pd.Series) -> tuple[float, float, float, float]:
@@ -163,13 +197,27 @@ def summarise(group: pd.DataFrame) -> dict[str, Any]:
 
 def table_of(rows: list[dict[str, Any]]) -> pd.DataFrame:
     """The rows as a table; columns of whole numbers stay integers (nullable) despite the gaps
-    that failed runs leave."""
+    that failed runs leave. A column of mixed kinds (an override's value read from a bad
+    overrides.yaml beside numbers, a number beyond 64 bits) holds the values' text."""
     runs = pd.DataFrame(rows)
     for column in runs.columns:
         values = [row[column] for row in rows if row.get(column) is not None]
-        if values and all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+        kinds = {kind_of(v) for v in values}
+        if kinds == {"integer"}:
             runs[column] = runs[column].astype("Int64")
+        elif (len(kinds) > 1 and kinds != {"integer", "number"}) or kinds == {"other"}:
+            text = [None if row.get(column) is None else str(row[column]) for row in rows]
+            runs[column] = pd.Series(text, index=runs.index, dtype=object)
     return runs
+
+
+def kind_of(value: Any) -> str:
+    """How a table column can hold `value`: flag, integer (64-bit), number, text or other."""
+    if isinstance(value, bool):
+        return "flag"
+    if isinstance(value, int):
+        return "integer" if -(2**63) <= value < 2**63 else "other"
+    return {float: "number", str: "text"}.get(type(value), "other")
 
 
 def summary_table(runs: pd.DataFrame, overridden: list[str]) -> pd.DataFrame:
@@ -195,6 +243,10 @@ def aggregate(paths: list[Path], out: Path | None = None) -> tuple[pd.DataFrame,
     runs = table_of(rows)
     summary = summary_table(runs, keys)
     out = out or (paths[0] if len(paths) == 1 and paths[0].is_dir() else common_parent(folders))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise LogError(f"{out}: cannot write the tables there ({error})") from error
     for name, table in (("runs", runs), ("summary", summary)):
         write_table(out, name, table)
     return runs, summary

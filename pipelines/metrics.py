@@ -8,12 +8,20 @@ the straight line from the start to the edge of the goal's tolerance disc; separ
 nearest other vehicle at each pose; clearances are distances to obstacle centres in units of their
 widths; a vehicle is stuck when it has not arrived and got less than `stuck_progress` closer to
 its goal over the last `stuck_window` steps (the potential field's local minimum).
+
+`metrics.json` records the digests of the files it was computed from (`inputs`: run.mcap and
+timing.json). `cached_metrics` reuses it only when it is whole (every field, of its type, this
+VERSION, the same stuck rule), its inputs are the files now there, and it is itself what the
+run's run.json recorded (pipelines.integrity); otherwise the metrics are computed again.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,9 +30,10 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from pipelines.integrity import Entry, as_entry, digest_entry, read_recorded
 from pipelines.read import RunLog, each_run, read_run
-from troop.atomic import write_atomically, write_json
-from troop.log_contract import METRICS_FILE, VEHICLES_TABLE
+from troop.atomic import Digest, file_digest, write_atomically, write_json
+from troop.log_contract import LOG_FILE, METRICS_FILE, SHA256, SIZE, TIMING_FILE, VEHICLES_TABLE
 
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
@@ -127,6 +136,7 @@ def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[st
     config = log.config
     scenario = config.get("scenario", {})
     timing = log.timing or {}
+    planner_ms = timing.get("planner_ms_per_step")
     arrivals = vehicles["steps_to_arrive"]
     return {
         "metrics_version": VERSION,
@@ -156,9 +166,63 @@ def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[st
         "stuck": int(vehicles["stuck"].sum()),
         "stuck_window": rule.window,
         "stuck_progress": rule.progress,
-        "planner_ms_per_step": timing.get("planner_ms_per_step"),
+        "planner_ms_per_step": planner_ms if is_number(planner_ms) else None,
         "config": config,
     }
+
+
+def is_count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def optional(check: Callable[[Any], bool]) -> Callable[[Any], bool]:
+    return lambda value: value is None or check(value)
+
+
+def is_text(value: Any) -> bool:
+    return isinstance(value, str)
+
+
+def is_flag(value: Any) -> bool:
+    return isinstance(value, bool)
+
+
+def is_object(value: Any) -> bool:
+    return isinstance(value, dict)
+
+
+FIELDS: dict[str, Callable[[Any], bool]] = {  # metrics.json: each field and the check of its type
+    "metrics_version": is_count,
+    "run": is_text,
+    "scenario": optional(is_text),
+    "seed": optional(is_count),
+    "status": is_text,
+    "reason": is_text,
+    "steps": is_count,
+    "n_vehicles": is_count,
+    "arrived": is_count,
+    "all_arrived": is_flag,
+    "success": is_flag,
+    "makespan": optional(is_number),
+    "mean_steps_to_arrive": optional(is_number),
+    "mean_path_ratio": optional(is_number),
+    "min_separation": optional(is_number),
+    "steps_below_safe": is_count,
+    "contacts": is_count,
+    "min_clearance": optional(is_number),
+    "steps_in_core": is_count,
+    "mean_heading_change": optional(is_number),
+    "stuck": is_count,
+    "stuck_window": is_count,
+    "stuck_progress": is_number,
+    "planner_ms_per_step": optional(is_number),
+    "config": is_object,
+    "inputs": is_object,  # {file name: digest} of the log and timing.json it was computed from
+}
 
 
 def none_if_nan(value: float) -> float | None:
@@ -169,13 +233,61 @@ def metrics(path: str | Path, rule: StuckRule = StuckRule()) -> dict[str, Any]:
     """Compute and write the metrics of the run at `path` (run folder or run.mcap)."""
     log = read_run(path)
     vehicles = vehicle_table(log, rule)
-    summary = run_metrics(log, vehicles, rule)
     folder = log.path.parent
+    summary = {**run_metrics(log, vehicles, rule), "inputs": inputs(log.path)}
     table = folder / VEHICLES_TABLE
     write_atomically(table.with_suffix(".parquet"), lambda p: vehicles.to_parquet(p, index=False))
     write_atomically(table.with_suffix(".csv"), lambda p: vehicles.to_csv(p, index=False))
     write_json(folder / METRICS_FILE, summary)
     return summary
+
+
+def inputs(log: Path, found: Digest | None = None) -> dict[str, Entry]:
+    """The digests of what metrics are computed from: the log and timing.json (if any)."""
+    entries = {log.name: digest_entry(log) if found is None else as_entry(found)}
+    timing = log.parent / TIMING_FILE
+    if timing.is_file():
+        entries[TIMING_FILE] = digest_entry(timing)
+    return entries
+
+
+def cached(
+    folder: Path, rule: StuckRule = StuckRule(), log: Digest | None = None
+) -> dict[str, Any] | None:
+    """The run's metrics.json if it may be reused (see the module's doc), else None. `log`: the
+    digest of its run.mcap, if already computed. Never raises on a bad file."""
+    try:
+        data = (folder / METRICS_FILE).read_bytes()
+        summary = json.loads(data)
+    except (OSError, ValueError, RecursionError):
+        return None
+    whole = isinstance(summary, dict) and all(
+        name in summary and check(summary[name]) for name, check in FIELDS.items()
+    )
+    if not whole or summary["metrics_version"] != VERSION:
+        return None
+    if (summary["stuck_window"], summary["stuck_progress"]) != (rule.window, rule.progress):
+        return None
+    try:
+        if summary["inputs"] != inputs(folder / LOG_FILE, log or file_digest(folder / LOG_FILE)):
+            return None
+    except OSError:
+        return None
+    recorded = read_recorded(folder)
+    if recorded.exists and recorded.outputs is None:
+        return None  # a run.json that verifies nothing: an older run, or a damaged one
+    entry = (recorded.outputs or {}).get(METRICS_FILE)
+    if entry is not None and entry != {SHA256: hashlib.sha256(data).hexdigest(), SIZE: len(data)}:
+        return None  # metrics.json changed since its run finished
+    return summary
+
+
+def cached_metrics(
+    folder: Path, rule: StuckRule = StuckRule(), log: Digest | None = None
+) -> dict[str, Any]:
+    """metrics.json when it may be reused (`cached`), else computed from the log and written."""
+    summary = cached(folder, rule, log)
+    return summary if summary is not None else metrics(folder, rule)
 
 
 def positive(kind: type) -> Any:

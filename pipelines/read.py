@@ -197,10 +197,12 @@ def grid_array(grid: Any) -> np.ndarray:
 
 
 def read_timing(path: Path) -> dict[str, Any] | None:
+    """timing.json beside the log, or None when there is none or it is not a JSON object."""
     try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
+        timing = json.loads(path.read_bytes())
+    except (OSError, ValueError, RecursionError):
         return None
+    return timing if isinstance(timing, dict) else None
 
 
 def each_run(stage: str, paths: list[Path], work: Callable[[Path], str]) -> int:
