@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -105,6 +106,18 @@ def point(values: Sequence[float], key: str) -> None:
     numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
     if len(values) != 2 or not numbers or not all(math.isfinite(v) for v in values):
         raise ConfigError(key, "a point [x, y] of two finite numbers", list(values))
+
+
+SAFE_NAME = re.compile(r"[A-Za-z0-9_.-]+")
+
+
+def safe_name(value: str, key: str) -> None:
+    """A name that becomes a folder name: letters, digits, `_`, `-` and `.`, no `..`, so that
+    it is one folder, never a path outside the folder it is put in."""
+    if not SAFE_NAME.fullmatch(value) or ".." in value or value == ".":
+        raise ConfigError(
+            key, "a name of letters, digits, '_', '-' and '.' (no '/' and no '..')", value
+        )
 
 
 def check_vehicle_indices(listed: Sequence[int], n_vehicles: int) -> None:

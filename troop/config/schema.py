@@ -21,6 +21,7 @@ from troop.config.rules import (
     positive,
     positive_low,
     rules,
+    safe_name,
 )
 from troop.errors import ConfigError
 
@@ -125,7 +126,7 @@ class LayoutConfig:
 
 @dataclass
 class ScenarioConfig:
-    name: str
+    name: str = field(metadata=rules(safe_name))  # names the run's folder: outputs/runs/NAME/
     workspace: BoxConfig | None  # null only with a generated layout (sized to fit)
     # Points are list[list[Any]]: OmegaConf 2.3 refuses whole numbers when merging into
     # list[list[float]]; the rules check that each point is two numbers.
