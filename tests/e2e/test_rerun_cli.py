@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import socket
 import time
 from pathlib import Path
@@ -17,6 +18,7 @@ import rerun as rr
 from support.cli import Cli, Run, assert_ok, output, rerun, rerun_cli, troop
 from support.mcap_log import TOPICS, read_log
 from support.rrd import read_points
+from support.sockets import listeners_on, owners
 
 
 def recording_id(rrd: Path) -> str:
@@ -155,3 +157,31 @@ def test_the_viewer_draws_every_view_without_a_problem_and_takes_a_live_stream(
                 time.sleep(0.2)
         finally:
             viewer.quit()
+
+
+def test_a_spawned_viewer_listens_on_this_machine_only(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """record.viewer=spawn (record=live) starts the viewer bound to 127.0.0.1, not 0.0.0.0 (the
+    `rerun` default). Headless here (no display): the spawn is otherwise the run's own."""
+    import rerun_bindings
+
+    from troop.app.configs import compose_config
+    from troop.config.schema import Viewer
+    from troop.record.rerun import sinks
+
+    if not vulkan_driver_installed() and os.environ.get("CI") != "true":
+        pytest.skip("needs a Vulkan driver: apt-get install mesa-vulkan-drivers (CI installs it)")
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
+    port = free_port()
+    monkeypatch.setattr(sinks, "VIEWER_PORT", port)
+    spawn = rerun_bindings.spawn
+    monkeypatch.setattr(rerun_bindings, "spawn", lambda **kw: spawn(**{**kw, "headless": True}))
+    record = compose_config("record=live").record
+    assert record.viewer is Viewer.spawn
+    try:
+        assert len(sinks.sinks(record, None)) == 1  # the stream to the viewer
+        assert listeners_on(port) == {"127.0.0.1"}
+    finally:
+        for pid in owners(port):  # the viewer this test spawned (detached, like the run's)
+            os.kill(pid, signal.SIGTERM)

@@ -77,7 +77,7 @@ class RerunRecorder:
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=header.recording_id)
         try:
             self.stream.set_sinks(
-                *sinks(self.settings, self.path, self.stream), default_blueprint=blueprint(header)
+                *sinks(self.settings, self.path), default_blueprint=blueprint(header)
             )
             self.stream.send_recording_name(header.recording_id)
             log_world(self.stream, header)

@@ -9,11 +9,13 @@ from pathlib import Path
 from urllib.parse import urlsplit
 
 import rerun as rr
+import rerun_bindings
 
 from troop.config.schema import RecordConfig, Viewer
 from troop.errors import UserError
 
 VIEWER_PORT = 9876  # where a spawned viewer listens
+VIEWER_BIND = "127.0.0.1"  # and on which address: this machine only (`rerun` alone binds 0.0.0.0)
 
 
 def viewer_executable() -> str | None:
@@ -22,6 +24,27 @@ def viewer_executable() -> str | None:
         return None
     beside = Path(sys.executable).parent / "rerun"
     return str(beside) if beside.exists() else None
+
+
+def spawn_viewer(port: int, headless: bool = False) -> int | None:
+    """Start a Rerun viewer listening on VIEWER_BIND:`port` only; its pid (None if not started).
+
+    rr.spawn (rerun 0.41) has no bind address and its viewer listens on 0.0.0.0: this is its
+    call to the bindings, with `--bind` passed to the viewer. To watch from another machine,
+    start a viewer there (or `rerun --bind ADDRESS` here) and use record.viewer=connect.
+    """
+    return rerun_bindings.spawn(
+        port=port,
+        memory_limit="75%",  # rr.spawn's defaults
+        server_memory_limit="1GiB",
+        hide_welcome_screen=False,
+        detach_process=True,
+        executable_name="rerun",
+        executable_path=viewer_executable(),
+        extra_args=["--bind", VIEWER_BIND],
+        extra_env=[("RERUN_APP_ONLY", "true")],  # as rr.spawn: an app, no analytics prompt
+        headless=headless,
+    )
 
 
 def viewer_answers(url: str) -> bool:
@@ -34,9 +57,7 @@ def viewer_answers(url: str) -> bool:
         return False
 
 
-def sinks(
-    record: RecordConfig, path: Path | None, stream: rr.RecordingStream
-) -> list[rr.FileSink | rr.GrpcSink]:
+def sinks(record: RecordConfig, path: Path | None) -> list[rr.FileSink | rr.GrpcSink]:
     """The file and/or the live viewer the recording goes to (spawning the viewer if asked).
 
     Raises UserError when the live viewer cannot be reached: streaming to nobody would hold
@@ -47,9 +68,7 @@ def sinks(
         targets.append(rr.FileSink(str(path)))
     if record.viewer is Viewer.spawn:
         url = f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"
-        rr.spawn(
-            port=VIEWER_PORT, connect=False, executable_path=viewer_executable(), recording=stream
-        )
+        spawn_viewer(VIEWER_PORT)
         if not viewer_answers(url):
             raise UserError(
                 f"record.viewer=spawn: the Rerun viewer did not start on port {VIEWER_PORT} "
@@ -60,7 +79,7 @@ def sinks(
         if not viewer_answers(record.viewer_url):
             raise UserError(
                 f"record.viewer_url: no Rerun viewer answers at {record.viewer_url}; "
-                "start one with `rerun`, or use record.viewer=spawn"
+                "start one with `rerun --bind 127.0.0.1`, or use record.viewer=spawn"
             )
         targets.append(rr.GrpcSink(record.viewer_url))
     if not targets:
