@@ -21,21 +21,27 @@ def write_timing(path: Path, tally: RunTally) -> None:
     write_json(path, data)
 
 
-def describe_line(tally: RunTally) -> str:
-    """The summary in one line, for a sweep's jobs."""
+NOT_JUDGED = "no goal tolerance: arrival not judged"  # scenario.goal_tolerance=null (passino)
+
+
+def describe_line(tally: RunTally, judged: bool = True) -> str:
+    """The summary in one line, for a sweep's jobs (`judged`: the scenario has a goal tolerance)."""
     arrivals = tally.arrival_step
+    if not judged:
+        return f"{tally.steps} steps, {NOT_JUDGED}"
     return f"{int((arrivals >= 0).sum())}/{len(arrivals)} arrived in {tally.steps} steps"
 
 
-def describe(tally: RunTally, outcome: RunOutcome) -> str:
-    """A short summary: steps, who arrived when, the smallest separation."""
+def describe(tally: RunTally, outcome: RunOutcome, judged: bool = True) -> str:
+    """A short summary: steps, who arrived when (`judged`: the scenario has a goal tolerance),
+    the smallest separation."""
     arrivals = tally.arrival_step
     arrived = int((arrivals >= 0).sum())
     lines = [
         f"steps: {tally.steps} ({outcome.reason})",
-        f"arrived: {arrived} of {len(arrivals)} vehicles",
+        f"arrived: {arrived} of {len(arrivals)} vehicles" if judged else f"arrived: {NOT_JUDGED}",
     ]
-    if len(arrivals) <= 20:
+    if len(arrivals) <= 20 and judged:
         lines += [
             f"  vehicle {i}: " + (f"step {a}" if a >= 0 else "did not arrive")
             for i, a in enumerate(arrivals.tolist())

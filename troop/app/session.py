@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import logging
+import shlex
 import sys
 import time
 from functools import partial
@@ -32,7 +33,7 @@ from troop.core.loop import RunTally, simulate
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
 from troop.core.seeding import stream
-from troop.log_contract import DONE_FILE, METRICS_FILE, RUN_OUTPUTS, TIMING_FILE
+from troop.log_contract import DONE_FILE, METRICS_FILE, RECORDING_FILE, RUN_OUTPUTS, TIMING_FILE
 
 log = logging.getLogger("troop")
 
@@ -61,7 +62,7 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
         )
     write_timing(out_dir / TIMING_FILE, tally)
     if not quiet:
-        log.info(describe(tally, outcome))
+        log.info(describe(tally, outcome, judged=scenario.goal_tolerance is not None))
     if record.mcap and record.metrics:
         from pipelines.metrics import metrics  # pandas loads only when there is a log to read
 
@@ -72,4 +73,14 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
     outputs = sorted(p.name for p in out_dir.iterdir() if p.name in RUN_OUTPUTS)
     done = {"config_digest": digest(resolved), "outputs": outputs, "wall_seconds": wall}
     write_json(out_dir / DONE_FILE, done)
+    if not quiet:
+        log.info(where(out_dir, record.rrd))
     return tally
+
+
+def where(out_dir: Path, rrd: bool) -> str:
+    """The run's folder, and the command that opens its recording."""
+    lines = [f"run folder: {out_dir}"]
+    if rrd:
+        lines.append(f"open the recording: rerun {shlex.quote(str(out_dir / RECORDING_FILE))}")
+    return "\n".join(lines)
