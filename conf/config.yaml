@@ -14,9 +14,10 @@ hydra:
   run:
     dir: outputs/runs/${scenario.name}/seed=${seed}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
-    # named after the sweep's overrides: the same command resumes, another sweep never collides
+    # named after the sweep's overrides and the config they compose: the same command resumes,
+    # another sweep (or the same one after a config file changed) never collides
     dir: outputs/multirun/${troop.sweep_name:}
-    subdir: ${hydra.job.override_dirname}
+    subdir: ${troop.job_dirname:${hydra.job.override_dirname}}  # one folder inside the sweep's
   callbacks:
     sweep:
       _target_: troop.app.sweep.SweepCallbacks

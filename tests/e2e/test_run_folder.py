@@ -95,3 +95,49 @@ def test_another_sweep_in_a_used_sweep_folder_leaves_the_first_runs_alone(cli: C
     assert_ok(second)
     assert {job: file_bytes(cli.sweep_dir / job) for job in jobs} == before
     assert (cli.sweep_dir / "scenario.max_steps=4,seed=2" / "run.json").exists()
+
+
+def test_a_second_run_without_recordings_leaves_the_first_as_it_was(cli: Cli) -> None:
+    """record=none writes no run.mcap or run.rrd to claim: its timing.json, run.json and .hydra/
+    mark the folder used all the same."""
+    first = cli("record=none", "scenario.max_steps=3")
+    assert_ok(first)
+    before = file_bytes(cli.run_dir)
+    assert {"run.json", "timing.json", ".hydra/config.yaml"} <= set(before)
+
+    second = cli("record=none", "scenario.max_steps=4")
+    assert second.returncode == 2, output(second)
+    assert second.stderr.startswith(f"troop: error: run folder {cli.run_dir} already holds ")
+    assert second.stderr.count("\n") == 1, second.stderr
+    assert file_bytes(cli.run_dir) == before
+
+
+def test_a_scenario_name_never_puts_the_run_folder_elsewhere(cli: Cli) -> None:
+    """The default run folder is outputs/runs/<scenario.name>/...: a name with `..` is refused
+    before Hydra makes any folder, so nothing is written anywhere."""
+    escaped = f"escaped-{cli.cwd.name}"
+    result = cli(f"scenario.name=../../../{escaped}", "record=none", run_dir=None)
+    assert result.returncode == 2, output(result)
+    assert result.stderr.startswith("troop: error: scenario.name: expected a name of letters")
+    assert result.stderr.count("\n") == 1, result.stderr
+    assert not (cli.cwd.parent / escaped).exists()
+    assert list(cli.cwd.iterdir()) == []
+
+
+# --- what a run says ----------------------------------------------------------------------------
+
+
+def test_a_run_prints_its_folder_and_how_to_open_its_recording(quick: Run) -> None:
+    assert_ok(quick.result)
+    lines = quick.result.stdout.splitlines()
+    assert f"run folder: {quick.folder}" in lines
+    assert f"open the recording: rerun {quick.folder / 'run.rrd'}" in lines
+
+
+def test_passino_says_its_arrival_is_not_judged(passino: Run) -> None:
+    """scenario=passino has no goal tolerance: no vehicle can arrive, none "did not arrive"."""
+    assert_ok(passino.result)
+    out = passino.result.stdout
+    assert "arrived: no goal tolerance: arrival not judged" in out.splitlines()
+    assert "did not arrive" not in out
+    assert re.search(r"^steps: 50 \(max_steps\)$", out, re.M)

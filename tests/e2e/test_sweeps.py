@@ -4,11 +4,14 @@ gets its table and figure."""
 from __future__ import annotations
 
 import importlib.util
+import subprocess
+import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
 from support.cli import Cli
+from support.sockets import LOOPBACK, tree_listeners
 
 QUICK = ("scenario.max_steps=40", "record.rrd=false")
 METRICS = ["seed", "planner.n_directions", "steps", "arrived", "min_separation", "contacts"]
@@ -54,17 +57,30 @@ def test_a_failing_job_does_not_lose_the_others(cli: Cli) -> None:
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs the [ray] extra")
 def test_a_small_ray_sweep_on_a_local_ray(cli: Cli) -> None:
+    """The same runs as the basic launcher, and the local Ray that troop starts (no address
+    given) listens on 127.0.0.1 only: GCS, raylet, workers, agents and the dashboard."""
     grid = ("seed=0,1", *QUICK)
     basic = cli.sweep(*grid, sweep_dir=Path("basic"))
-    ray = cli.sweep(
+    process = cli.start(
+        "-m",
         *grid,
         "hydra/launcher=ray",
         "+hydra.launcher.ray.init.num_cpus=2",
-        "+hydra.launcher.ray.init.include_dashboard=false",
         sweep_dir=Path("ray"),
     )
+    listening: set[tuple[str, int]] = set()
+    deadline = time.monotonic() + 300
+    while True:
+        listening |= tree_listeners(process.pid)
+        try:
+            out, err = process.communicate(timeout=0.2)  # (keeps reading the pipes)
+            break
+        except subprocess.TimeoutExpired:
+            assert time.monotonic() < deadline, "the Ray sweep did not end"
     assert basic.returncode == 0, basic.stderr
-    assert ray.returncode == 0, ray.stderr
+    assert process.returncode == 0, out + err
+    assert len(listening) >= 3, listening  # Ray's servers were seen
+    assert {host for host, _ in listening} <= LOOPBACK, sorted(listening)
     pd.testing.assert_frame_equal(
         runs_table(cli.cwd / "basic")[METRICS[:1] + METRICS[2:]],
         runs_table(cli.cwd / "ray")[METRICS[:1] + METRICS[2:]],

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from troop.app.configs import digest, resolved_config
 from troop.app.report import describe_line
@@ -42,13 +42,20 @@ def job_outcome(cfg: DictConfig, out_dir: Path, job: str) -> str:
     if state == "complete":
         (out_dir / FAILED).unlink(missing_ok=True)  # left by an earlier attempt, now stale
         return "skipped: complete with the same config"
-    if state == "other":
-        return job_failed(out_dir, job, f"{out_dir} holds a run of another config")
+    if state == "other":  # never marked failed, never redone: that run is another config's
+        print(
+            f"troop: job {job} not run: {out_dir} holds a complete run of another config; "
+            "it is left as it is: choose another hydra.sweep.dir, or remove that folder to redo it",
+            file=sys.stderr,
+            flush=True,
+        )
+        return "not run: the folder holds a run of another config"
     if state == "incomplete":
         job_log.info("redoing an incomplete run")
         clear_outputs(out_dir)
     try:
-        return describe_line(run(cfg, out_dir, quiet=True))
+        judged = OmegaConf.select(cfg, "scenario.goal_tolerance", default=None) is not None
+        return describe_line(run(cfg, out_dir, quiet=True), judged)
     except Exception as error:
         reason = str(error) if isinstance(error, UserError) else repr(error)
         return job_failed(out_dir, job, reason)

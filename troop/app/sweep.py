@@ -10,30 +10,43 @@ from __future__ import annotations
 
 import fcntl
 import hashlib
+import itertools
 import json
+import os
 import re
 import sys
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from hydra import compose
 from hydra._internal.utils import get_args_parser
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from troop.app import signals
 from troop.atomic import write_json
+from troop.config.rules import safe_name
+from troop.errors import ConfigError
 from troop.log_contract import DONE_FILE as DONE
 from troop.log_contract import FAILED_FILE as FAILED
 from troop.log_contract import LOG_FILE, RECORDING_FILE, RUN_OUTPUTS
 
 SWEEP = "sweep.json"
+USED = (LOG_FILE, RECORDING_FILE, *RUN_OUTPUTS, DONE, FAILED, SWEEP)  # an earlier run's files
+
+
+COMPOSED: list[str] = []  # the digest of what the sweep composes (set by on_multirun_start)
 
 
 def sweep_name() -> str:
-    """`<overrides>-<digest>` of this command's own overrides (Hydra's aside).
+    """`<overrides>-<digest>` of this command's own overrides (Hydra's aside) and of the config
+    they compose (`COMPOSED`, set by on_multirun_start before it first resolves the folder): the
+    same command resumes in the same folder, and the same command after a config file changed
+    (an edited scenario) gets a folder of its own.
 
     Registered with use_cache: Hydra copies the cache into every job's config, so all jobs of a
     sweep, in any process, resolve the same folder.
@@ -41,11 +54,62 @@ def sweep_name() -> str:
     args, _ = get_args_parser().parse_known_args(sys.argv[1:])
     overrides = sorted(o for o in args.overrides if not o.lstrip("+~").startswith("hydra"))
     key = json.dumps([args.config_name, args.config_dir, args.config_path, overrides])
+    key += "".join(COMPOSED[-1:])
     readable = re.sub(r"[^A-Za-z0-9._=,+-]+", "_", "_".join(overrides))[:80] or "defaults"
     return f"{readable}-{hashlib.sha256(key.encode()).hexdigest()[:8]}"
 
 
+def composed_digest(root: DictConfig) -> str:
+    """sha256 of the composed config without Hydra's section (in a multirun, the config before
+    the swept values: every job's config less what it sweeps)."""
+    try:
+        task = OmegaConf.masked_copy(root, [str(k) for k in root if k != "hydra"])
+        values = OmegaConf.to_container(task, resolve=True)
+    except Exception as error:  # an interpolation that fails here fails in every job too
+        values = {"unresolved": type(error).__name__}  # (its jobs report it)
+    return hashlib.sha256(json.dumps(values, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def sweep_digest(config_name: str | None, overrides: list[str]) -> str:
+    """The digest of what a sweep of `overrides` composes today: the config less its swept
+    values, and the config of each option of every swept config group (`scenario=a,mine`: an
+    edit of mine.yaml changes it, as an edit of a file every job uses does)."""
+    fixed: list[str] = []
+    sweeps = []
+    for override in OverridesParser.create().parse_overrides(overrides):
+        if override.is_sweep_override():
+            sweeps.append(override)
+        else:
+            fixed.append(str(override.input_line))
+    base = compose(config_name, overrides=fixed)
+    digests = [composed_digest(base)]
+    groups = [
+        [f"{o.get_key_element()}={v}" for v in o.sweep_string_iterator()]
+        for o in sweeps
+        if isinstance(OmegaConf.select(base, o.key_or_group.lstrip("+~"), default=None), DictConfig)
+    ]
+    for choice in itertools.product(*groups) if groups else []:
+        digests.append(composed_digest(compose(config_name, overrides=[*fixed, *choice])))
+    return hashlib.sha256("".join(digests).encode()).hexdigest()
+
+
+def job_dirname(override_dirname: str) -> str:
+    """A job's folder name from its overrides: one path component inside the sweep folder.
+
+    `/` and `%` are written `%2F` and `%25` (so `x=a/b` and `x=a_b` stay apart), no overrides
+    is `defaults`, and a name too long for the file system is cut and given a digest.
+    """
+    name = override_dirname.replace("%", "%25").replace("/", "%2F") or "defaults"
+    if name in (".", ".."):
+        name = name.replace(".", "%2E")
+    if len(name.encode()) > 200:
+        digest = hashlib.sha256(name.encode()).hexdigest()[:8]
+        name = f"{name.encode()[:180].decode(errors='ignore')}-{digest}"
+    return name
+
+
 OmegaConf.register_new_resolver("troop.sweep_name", sweep_name, use_cache=True)
+OmegaConf.register_new_resolver("troop.job_dirname", job_dirname)
 
 
 def job_state(folder: Path, config_digest: str) -> str:
@@ -108,29 +172,96 @@ def progress(sweep_dir: Path) -> str:
     return f"sweep: {done}/{total} done, {failed} failed, {total - done - failed} left"
 
 
+def refuse_changed_config(folder: Path, config_name: str | None, composed: dict[str, str]) -> None:
+    """Stop when `folder` holds a sweep whose config files changed since it ran (hydra.sweep.dir
+    names the old folder): its complete jobs are another config's now, never to be redone,
+    marked failed or resumed into. `composed` maps each sweep's overrides (JSON) to the digest
+    of what they composed then (sweep.json)."""
+    for key, then in composed.items():
+        try:
+            now = sweep_digest(config_name, json.loads(key))
+        except Exception:  # that sweep no longer composes: none of its jobs can be resumed
+            continue
+        if now != then:
+            print(
+                f"troop: error: sweep folder {folder} holds runs of `{' '.join(json.loads(key))}` "
+                "made before a config file it composes changed; choose another hydra.sweep.dir, "
+                f"or remove {folder} to redo them",
+                file=sys.stderr,
+            )
+            sys.exit(2)
+
+
+RAY_LOCAL_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"  # "0": a local Ray binds 127.0.0.1 only
+
+
+def local_ray_on_loopback(config: DictConfig) -> None:
+    """A local Ray started by the Ray launcher listens on 127.0.0.1 only.
+
+    Without an address (hydra.launcher.ray.init.address or RAY_ADDRESS) the launcher starts a
+    local Ray: troop asks for a new one ("local", not a cluster found on this machine) and sets
+    RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 (unless set), with which Ray takes 127.0.0.1 as the
+    node's address and binds its servers (GCS, raylet, workers, agents, dashboard) to it.
+    """
+    target = str(OmegaConf.select(config, "hydra.launcher._target_", default=""))
+    init = OmegaConf.select(config, "hydra.launcher.ray.init", default=None)
+    if not target.endswith(".RayLauncher") or not isinstance(init, DictConfig):
+        return
+    if init.get("address") is not None or os.environ.get("RAY_ADDRESS"):
+        return  # the user asked for a cluster
+    with read_write(init), open_dict(init):
+        init.address = "local"
+    os.environ.setdefault(RAY_LOCAL_ONLY, "0")
+
+
 class SweepCallbacks(Callback):
     """Refuse a used run folder; describe a sweep before it starts, aggregate it when it ends."""
 
     sweep_dir: Path | None = None  # the sweep this process started, until it is aggregated
 
+    started_ns = 0  # when this process's sweep started: older run.json files were skipped
+
     def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        """Before Hydra creates the run folder (and its .hydra/): refuse a name that would put it
+        elsewhere, and a folder that holds anything of an earlier run."""
+        name = OmegaConf.select(config, "scenario.name", default=None)
+        try:
+            safe_name(str(name), "scenario.name")  # the default hydra.run.dir is named by it
+        except ConfigError as error:
+            print(f"troop: error: {error}", file=sys.stderr)
+            sys.exit(2)
         folder = Path(config.hydra.run.dir)
-        used = [name for name in (LOG_FILE, RECORDING_FILE) if (folder / name).exists()]
+        earlier = (*USED, f"{config.hydra.job.name}.log", str(config.hydra.output_subdir))
+        used = [name for name in earlier if (folder / name).exists()]
         if used:
             print(
-                f"troop: error: run folder {folder} already holds {used[0]}; "
+                f"troop: error: run folder {folder} already holds {used[0]} of an earlier run; "
                 "choose another hydra.run.dir",
                 file=sys.stderr,
             )
             sys.exit(2)
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        folder = Path(config.hydra.sweep.dir)
-        folder.mkdir(parents=True, exist_ok=True)
         overrides = [str(o) for o in config.hydra.overrides.task]
+        name = kwargs.get("config_name")
+        try:
+            COMPOSED.append(sweep_digest(name, overrides))  # before the folder's name is resolved
+        except Exception:  # (a glob sweep, say): what Hydra composed, its jobs say what is wrong
+            COMPOSED.append(composed_digest(config))
+        folder = Path(config.hydra.sweep.dir)
+        try:
+            composed = dict(json.loads((folder / SWEEP).read_text()).get("composed", {}))
+        except (OSError, ValueError, AttributeError):
+            composed = {}
+        refuse_changed_config(folder, name, composed)
+        folder.mkdir(parents=True, exist_ok=True)
         jobs = count_jobs(overrides)
-        write_json(folder / SWEEP, {"argv": sys.argv, "overrides": overrides, "jobs": jobs})
+        composed[json.dumps(sorted(overrides))] = COMPOSED[-1]
+        about = {"argv": sys.argv, "overrides": overrides, "jobs": jobs}
+        write_json(folder / SWEEP, {**about, "composed": composed})
+        local_ray_on_loopback(config)
         SweepCallbacks.sweep_dir = folder
+        SweepCallbacks.started_ns = time.time_ns()
         signals.started()  # Ctrl-C ends the sweep cleanly
         print(f"sweep {folder}: {jobs} jobs", flush=True)
 
@@ -142,6 +273,7 @@ def finish_sweep(failures_exit: bool = True) -> None:
     """Aggregate the sweep this process ran (also when Hydra stopped early) into its tables and
     one figure; exit 1 when a run failed (unless the sweep is already exiting)."""
     folder, SweepCallbacks.sweep_dir = SweepCallbacks.sweep_dir, None
+    started, SweepCallbacks.started_ns = SweepCallbacks.started_ns, 0
     if folder is None:
         return
     from pipelines.aggregate import aggregate  # pandas and scipy load only when a sweep ends
@@ -155,11 +287,26 @@ def finish_sweep(failures_exit: bool = True) -> None:
     bad = runs[runs["status"] != "complete"]
     complete = len(runs) - len(bad)
     shown = f", {figure.relative_to(folder)}" if figure else ""
-    print(f"sweep {folder}: {complete} of {len(runs)} runs complete; runs.csv, summary.csv{shown}")
+    totals = f"{complete} of {len(runs)} runs complete" + skipped_clause(runs, started)
+    print(f"sweep {folder}: {totals}; runs.csv, summary.csv{shown}")
     for _, row in bad.iterrows():
         print(f"  {row['status']}: {Path(row['run']).name}: {row['reason']}", file=sys.stderr)
     if len(bad) and failures_exit:
         sys.exit(1)
+
+
+def skipped_clause(runs: Any, started_ns: int) -> str:
+    """' (N skipped: ...)' for the complete jobs this sweep found done (their run.json is older
+    than the sweep: a job is skipped only when it holds a complete run of its own config)."""
+    skipped = 0
+    for run in runs.loc[runs["status"] == "complete", "run"]:
+        try:
+            skipped += (Path(run) / DONE).stat().st_mtime_ns < started_ns
+        except OSError:
+            continue
+    if not skipped:
+        return ""
+    return f" ({skipped} skipped: already complete from an earlier run with the same config)"
 
 
 def sweep_figure(folder: Path, runs: Any, summary: Any) -> Path | None:
