@@ -9,6 +9,7 @@ marks the folder complete for as long as every output it lists is intact.
 from __future__ import annotations
 
 import logging
+import shlex
 import sys
 import time
 from functools import partial
@@ -40,6 +41,7 @@ from troop.log_contract import (
     DONE_OUTPUTS,
     DONE_WALL,
     METRICS_FILE,
+    RECORDING_FILE,
     RUN_OUTPUTS,
     TIMING_FILE,
 )
@@ -71,7 +73,7 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
         )
     write_timing(out_dir / TIMING_FILE, tally)
     if not quiet:
-        log.info(describe(tally, outcome))
+        log.info(describe(tally, outcome, judged=scenario.goal_tolerance is not None))
     if record.mcap and record.metrics:
         from pipelines.metrics import metrics  # pandas loads only when there is a log to read
 
@@ -84,4 +86,14 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
     )
     done = {DONE_CONFIG: digest(resolved), DONE_OUTPUTS: outputs, DONE_WALL: wall}
     write_json(out_dir / DONE_FILE, done)
+    if not quiet:
+        log.info(where(out_dir, record.rrd))
     return tally
+
+
+def where(out_dir: Path, rrd: bool) -> str:
+    """The run's folder, and the command that opens its recording."""
+    lines = [f"run folder: {out_dir}"]
+    if rrd:
+        lines.append(f"open the recording: rerun {shlex.quote(str(out_dir / RECORDING_FILE))}")
+    return "\n".join(lines)
