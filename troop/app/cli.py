@@ -19,9 +19,10 @@ from troop.app import signals
 from troop.app.configs import config_path
 from troop.app.jobs import run_job
 from troop.app.session import run
-from troop.app.sweep import finish_sweep
+from troop.app.sweep import SweepCallbacks, finish_sweep
 from troop.errors import UserError
-from troop.log_contract import LOG_FILE
+from troop.log_contract import COMPLETE, DONE_FILE, LOG_FILE
+from troop.record.mcap.recorder import logged_status
 
 
 def fail(message: str, code: int = 2) -> NoReturn:
@@ -31,30 +32,70 @@ def fail(message: str, code: int = 2) -> NoReturn:
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="config")
 def main(cfg: DictConfig) -> None:
-    signals.started()  # the loop finishes run.mcap on Ctrl-C from here on
+    signals.started()  # the loop finishes run.mcap on a signal from here on
     out_dir = Path(HydraConfig.get().runtime.output_dir)
+    sweep = HydraConfig.get().mode is RunMode.MULTIRUN
     try:
-        if HydraConfig.get().mode is RunMode.MULTIRUN:
+        if sweep:
             run_job(cfg, out_dir)
         else:
             run(cfg, out_dir)
     except UserError as error:
         fail(str(error))
-    except KeyboardInterrupt:
-        log = out_dir / LOG_FILE
-        if not log.exists():
-            fail("interrupted before the run started; no run.mcap written", 130)
-        fail(f"interrupted; {log} is finished and marked incomplete", 130)
+    except KeyboardInterrupt as error:  # SIGINT, SIGTERM or SIGHUP (signals.Interrupted)
+        with signals.ignored():  # the same signal again (from a terminal and a sweep) waits
+            report_interrupt(error, out_dir)
+        if sweep:
+            raise  # the sweep stops: entry() aggregates it and says so
+        sys.exit(signals.exit_status(error))
+    finally:
+        signals.end_job()
+
+
+def report_interrupt(error: KeyboardInterrupt, out_dir: Path) -> None:
+    """One line: what the interrupted run left behind (a worker process exits after it)."""
+    log, signal = out_dir / LOG_FILE, signals.named(error)
+    if (out_dir / DONE_FILE).exists():
+        message = f"interrupted{signal} after the run ended; its folder is complete"
+    elif not log.exists():
+        message = f"interrupted{signal} before the run started; no run.mcap written"
+    elif logged_status(log) == COMPLETE:
+        message = f"interrupted{signal} while finishing; {log} is complete, run.json not written"
+    else:
+        message = f"interrupted{signal}; {log} is finished and marked incomplete"
+    if signals.in_worker():
+        signals.end_worker(f"troop: error: {message}", signals.exit_status(error))
+    print(f"troop: error: {message}", file=sys.stderr, flush=True)
 
 
 def entry() -> None:
     """The command: Hydra's app, and the aggregate of a sweep however it ended."""
     try:
         main()
-    except KeyboardInterrupt:
-        finish_sweep(failures_exit=False)
-        fail("sweep interrupted; run the same command again to finish it", 130)
+    except KeyboardInterrupt as error:  # outside a run: between a sweep's jobs, or after the run
+        code = signals.exit_status(error)
+        if SweepCallbacks.sweep_dir is None:  # a single run that had ended: run.json is written
+            fail(
+                f"interrupted{signals.named(error)} after the run ended; its folder is complete",
+                code,
+            )
+        finish(failures_exit=False)
+        fail(
+            f"sweep interrupted{signals.named(error)}; run the same command again to finish it",
+            code,
+        )
     except BaseException:
-        finish_sweep(failures_exit=False)
+        finish(failures_exit=False)
         raise
-    finish_sweep()
+    finish()
+
+
+def finish(failures_exit: bool = True) -> None:
+    """The sweep's aggregate (if this process ran a sweep); a signal during it ends it."""
+    folder = SweepCallbacks.sweep_dir
+    try:
+        finish_sweep(failures_exit)
+    except KeyboardInterrupt as error:
+        message = f"interrupted{signals.named(error)} while aggregating the sweep"
+        tables = f"python -m pipelines.aggregate {folder} makes its tables"
+        fail(f"{message}; {tables}", signals.exit_status(error))

@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 from contextlib import ExitStack
 
+from troop.app import signals
 from troop.app.signals import interrupts_held
 from troop.core.loop import RunTally
 from troop.core.state import StepRecord
@@ -23,8 +24,9 @@ def record_run(
     if there is any recorder); feed them every step; close them all.
 
     Closing goes through exit stacks: `log` is closed after every other recorder, also when
-    one of them (or the run) raised. An exception or Ctrl-C closes everything as incomplete and
-    is raised again. Starting, each step's writes and closing hold Ctrl-C until they are done.
+    one of them (or the run) raised. An exception or a signal closes everything as incomplete
+    (the reason: the exception's name, or the signal's) and is raised again. Starting, each
+    step's writes and closing hold the signals until they are done.
     """
     tally = RunTally()
     outcome = [RunOutcome(complete=False, steps=0, reason="not started")]
@@ -48,7 +50,7 @@ def record_run(
                         recorder.record(step)
                 tally.add(step)
         except BaseException as error:
-            outcome[0] = RunOutcome(complete=False, steps=tally.steps, reason=type(error).__name__)
+            outcome[0] = RunOutcome(complete=False, steps=tally.steps, reason=signals.reason(error))
             raise
         reason = ALL_ARRIVED if tally.all_arrived else MAX_STEPS
         outcome[0] = RunOutcome(complete=True, steps=tally.steps, reason=reason)

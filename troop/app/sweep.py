@@ -144,22 +144,48 @@ def finish_sweep(failures_exit: bool = True) -> None:
     folder, SweepCallbacks.sweep_dir = SweepCallbacks.sweep_dir, None
     if folder is None:
         return
-    from pipelines.aggregate import aggregate  # pandas and scipy load only when a sweep ends
+    from pipelines.aggregate import aggregate, find_runs  # pandas and scipy load only now
 
+    if not find_runs([folder]):  # stopped before its first job
+        print(f"sweep {folder}: {totals(folder, [])}")
+        return
     try:
         runs, summary = aggregate([folder])
         figure = sweep_figure(folder, runs, summary)
     except Exception as error:  # the sweep's runs are on disk whatever happens here
         print(f"troop: error: aggregating sweep {folder}: {error}", file=sys.stderr)
         sys.exit(1)
-    bad = runs[runs["status"] != "complete"]
-    complete = len(runs) - len(bad)
+    rows = [row for _, row in runs.iterrows() if was_started(Path(row["run"]), row["status"])]
+    bad = [row for row in rows if row["status"] != "complete"]
     shown = f", {figure.relative_to(folder)}" if figure else ""
-    print(f"sweep {folder}: {complete} of {len(runs)} runs complete; runs.csv, summary.csv{shown}")
-    for _, row in bad.iterrows():
+    statuses = [row["status"] for row in rows]
+    print(f"sweep {folder}: {totals(folder, statuses)}; runs.csv, summary.csv{shown}")
+    for row in bad:
         print(f"  {row['status']}: {Path(row['run']).name}: {row['reason']}", file=sys.stderr)
-    if len(bad) and failures_exit:
+    if bad and failures_exit:
         sys.exit(1)
+
+
+def was_started(job: Path, status: str) -> bool:
+    """Whether a job folder holds anything of a run: Hydra makes the folder (.hydra/, run.log)
+    before the job starts, so a sweep stopped right then leaves one that holds nothing else."""
+    return status != "failed" or any((job / name).exists() for name in (*RUN_OUTPUTS, FAILED))
+
+
+def totals(folder: Path, statuses: list[str]) -> str:
+    """'N of M complete, F failed, I incomplete, S not started': the statuses of the job folders
+    that were started against the sweep's job count (sweep.json)."""
+    try:
+        jobs = int(json.loads((folder / SWEEP).read_text())["jobs"])
+    except (OSError, ValueError, KeyError, TypeError):
+        jobs = 0
+    complete, incomplete = statuses.count("complete"), statuses.count("incomplete")
+    failed = len(statuses) - complete - incomplete
+    total = max(jobs, len(statuses))
+    return (
+        f"{complete} of {total} complete, {failed} failed, {incomplete} incomplete, "
+        f"{total - len(statuses)} not started"
+    )
 
 
 def sweep_figure(folder: Path, runs: Any, summary: Any) -> Path | None:

@@ -14,6 +14,7 @@ from foxglove_schemas_protobuf.Grid_pb2 import Grid
 from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from google.protobuf.timestamp_pb2 import Timestamp
+from mcap.reader import make_reader
 from mcap.well_known import MessageEncoding
 from mcap.writer import CompressionType, IndexType, Writer
 from mcap_protobuf.schema import register_schema
@@ -36,6 +37,7 @@ from troop.record.mcap import messages
 from troop.record.mcap.schema import CostVectors
 from troop.record.recorder import RunHeader, RunOutcome
 
+CHUNK_STEPS = 1000  # a chunk is written at 1 MiB (mcap's default) or after this many steps
 TOPICS = {
     POSES: PosesInFrame,
     COSTS: CostVectors,
@@ -76,6 +78,7 @@ class McapRecorder:
             self.write(OBSTACLE_MAP, 0, messages.grid(stamp, header.obstacle_map))
             self.write(GOALS, 0, messages.goal_scene(stamp, header))
             self.write(OBSTACLES, 0, messages.obstacle_scene(stamp, header))
+            self.written, self.chunk_steps = self.file.tell(), 0
         except BaseException:
             self.file.close()
             self.path.unlink()  # nothing of the run is in it yet: no half-written log is left
@@ -105,6 +108,19 @@ class McapRecorder:
         if step.costs is not None:
             vehicles = self.header.cost_vehicles
             self.write(COSTS, k, messages.cost_bytes(self.stamp(k), step, vehicles))
+        self.bound_chunk()
+
+    def bound_chunk(self) -> None:
+        """Write the open chunk once it holds CHUNK_STEPS steps: a small troop's 1 MiB can be
+        thousands of steps, and a killed run loses the chunk it was filling. Counted from the
+        bytes written alone, so the same run gives the same file."""
+        if self.file.tell() != self.written:  # the writer has just written a full chunk
+            self.written, self.chunk_steps = self.file.tell(), 0
+            return
+        self.chunk_steps += 1
+        if self.chunk_steps >= CHUNK_STEPS:
+            self.writer.flush()
+            self.written, self.chunk_steps = self.file.tell(), 0
 
     def close(self, outcome: RunOutcome) -> None:
         status = {
@@ -117,3 +133,16 @@ class McapRecorder:
             self.writer.finish()
         finally:
             self.file.close()
+
+
+def logged_status(path: Path) -> str | None:
+    """The status a finished log says (complete or incomplete); None if it says none or cannot
+    be read (a log cut short)."""
+    try:
+        with path.open("rb") as file:
+            for record in make_reader(file).iter_metadata():
+                if record.name == STATUS:
+                    return str(json.loads(record.metadata["status"]))
+    except Exception:  # any unreadable file: no status to tell
+        return None
+    return None
