@@ -94,8 +94,8 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
         return {**row, **swept, "status": "failed", "reason": failure}
     try:
         summary = cached_metrics(folder)
-    except LogError as error:
-        return {**row, **swept, "status": "failed", "reason": str(error)}
+    except LogError as error:  # failed; incomplete if it stopped before its first step
+        return {**row, **swept, "status": error.status, "reason": str(error)}
     config = summary.pop("config")
     values = {key: swept_value(lookup(config, key), swept[key]) for key in swept}
     return {**row, **values, **summary}

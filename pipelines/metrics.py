@@ -24,7 +24,7 @@ from scipy.spatial import cKDTree
 
 from pipelines.read import RunLog, each_run, read_run
 from troop.atomic import write_atomically, write_json
-from troop.log_contract import METRICS_FILE, VEHICLES_TABLE
+from troop.log_contract import COMPLETE, METRICS_FILE, VEHICLES_TABLE
 
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
@@ -205,8 +205,11 @@ def main(argv: list[str] | None = None) -> int:
 
     def work(path: Path) -> str:
         summary = metrics(path, rule)
+        status = summary["status"]
+        if status != COMPLETE:
+            status = f"{status} ({summary['reason']})"
         return (
-            f"{summary['run']}: {summary['status']}, {summary['arrived']} of "
+            f"{summary['run']}: {status}, {summary['arrived']} of "
             f"{summary['n_vehicles']} arrived, success={summary['success']}"
         )
 

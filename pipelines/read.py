@@ -2,8 +2,11 @@
 
 Messages are decoded with the schemas stored in the file itself, so this module needs neither the
 simulator nor its message classes. A missing, truncated or foreign file raises `LogError` with a
-message naming the file; an incomplete run (stopped by an error or Ctrl-C) reads fine and says so
-in `RunLog.complete`.
+message naming the file; an incomplete run (stopped by an error or a signal) reads fine and says
+so in `RunLog.complete`. A log cut short (SIGKILL, a power cut, a full disk: no footer) is salvaged
+up to its last intact chunk: it reads as incomplete, its reason `truncated at step K (salvaged K
+steps)`. A log finished before its first pose raises `IncompleteLog` (the run is incomplete, but
+there is nothing to compute on).
 
     python -m pipelines.read RUN.mcap   # prints a short description of the log
 """
@@ -13,14 +16,16 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap_protobuf.decoder import DecoderFactory
 
 from troop.log_contract import (
@@ -42,6 +47,14 @@ MAGIC = b"\x89MCAP0\r\n"
 
 class LogError(Exception):
     """A log that cannot be read: missing, truncated, corrupt or not a troop run."""
+
+    status = "failed"  # how the aggregate lists its run
+
+
+class IncompleteLog(LogError):
+    """The log of a run that stopped before its first pose: readable, but no step to read."""
+
+    status = INCOMPLETE
 
 
 @dataclass(frozen=True)
@@ -88,8 +101,9 @@ def read_run(path: str | Path) -> RunLog:
         path = path / LOG_FILE
     if not path.is_file():
         raise LogError(f"{path}: no such file")
-    check_ends(path)
     try:
+        if not finished(path):
+            return salvaged_log(path, salvage(path))
         with path.open("rb") as file:
             return decode(path, file)
     except McapError as error:
@@ -102,16 +116,19 @@ def read_run(path: str | Path) -> RunLog:
         ) from error
 
 
-def check_ends(path: Path) -> None:
-    """An MCAP file starts and ends with the magic bytes; a cut-off one lacks the end."""
+def finished(path: Path) -> bool:
+    """Whether the file ends as a finished MCAP does; a cut-off one lacks the end. Raises
+    LogError for a file that is not MCAP at all."""
+    size = path.stat().st_size
     with path.open("rb") as file:
         head = file.read(len(MAGIC))
-        file.seek(max(0, path.stat().st_size - len(MAGIC)))
+        file.seek(max(0, size - len(MAGIC)))
         tail = file.read()
+    if size == 0:
+        raise LogError(f"{path}: empty file (0 bytes): not an MCAP file")
     if head != MAGIC:
         raise LogError(f"{path}: not an MCAP file")
-    if tail != MAGIC or path.stat().st_size < 2 * len(MAGIC):
-        raise LogError(f"{path}: truncated (no footer): the run was killed or the file was cut")
+    return tail == MAGIC and size >= 2 * len(MAGIC)
 
 
 def decode(path: Path, file: Any) -> RunLog:
@@ -126,17 +143,40 @@ def decode(path: Path, file: Any) -> RunLog:
     }
     if WORLD not in metadata:
         raise LogError(f"{path}: not a troop run log (no {WORLD} metadata)")
+    messages = reader.iter_decoded_messages(topics=[POSES, COSTS, OBSTACLE_MAP])
+    return run_log(
+        path, metadata, ((channel.topic, message) for _, channel, _, message in messages)
+    )
+
+
+def run_log(
+    path: Path,
+    metadata: dict[str, dict[str, Any]],
+    messages: Iterable[tuple[str, Any]],
+    salvaged: str | None = None,
+) -> RunLog:
+    """The RunLog of decoded (topic, message) pairs; `salvaged` says where a cut log ended."""
     poses, costs, grid = [], [], None
-    for _, channel, _, message in reader.iter_decoded_messages(topics=[POSES, COSTS, OBSTACLE_MAP]):
-        if channel.topic == POSES:
+    for topic, message in messages:
+        if topic == POSES:
             poses.append(message)
-        elif channel.topic == COSTS:
+        elif topic == COSTS:
             costs.append(message)
-        else:
+        elif topic == OBSTACLE_MAP:
             grid = message
+    if salvaged is not None:
+        if not poses:
+            raise LogError(f"{path}: truncated before the first step: nothing to salvage")
+        k = len(poses) - 1
+        status = {"status": INCOMPLETE, "reason": f"truncated at step {k} (salvaged {k} steps)"}
+        costs = costs[: len(poses)]  # a chunk may end between a pose and its costs
+    else:
+        status = metadata.get(STATUS, {"status": INCOMPLETE, "reason": f"no {STATUS}"})
     if not poses:
+        if status.get("status") == INCOMPLETE:
+            reason = status.get("reason", "")
+            raise IncompleteLog(f"{path}: incomplete: interrupted before the first step ({reason})")
         raise LogError(f"{path}: not a troop run log (no {POSES} messages)")
-    status = metadata.get(STATUS, {"status": INCOMPLETE, "reason": f"no {STATUS}"})
     positions, headings = pose_arrays(poses)
     vehicles, terms, chosen = cost_arrays(costs, metadata[WORLD])
     return RunLog(
@@ -153,6 +193,91 @@ def decode(path: Path, file: Any) -> RunLog:
         obstacle_map=grid_array(grid),
         timing=read_timing(path.parent / TIMING_FILE),
     )
+
+
+# --- a log cut short ---------------------------------------------------------------------------
+
+
+@dataclass
+class Salvage:
+    """What survives of a log without its end: every record before the first one cut or corrupt
+    (a chunk counts whole, checked against its CRC), in the order written."""
+
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    metadata: list[Metadata] = field(default_factory=list)
+    messages: list[Message] = field(default_factory=list)
+    chunks: int = 0  # intact chunks
+    end: str = "the end of the data section"  # where salvage stopped
+    error: str = ""  # what stopped it there, if a record was cut or corrupt
+
+    def decoded_metadata(self) -> dict[str, dict[str, Any]]:
+        return {
+            record.name: {key: json.loads(value) for key, value in record.metadata.items()}
+            for record in self.metadata
+        }
+
+
+def salvage(path: Path) -> Salvage:
+    """Read a log without its footer record by record, as `mcap recover` does, until a record
+    is cut off or corrupt. Raises LogError when nothing of a troop run survives."""
+    found = Salvage()
+    with path.open("rb") as file:
+        records = StreamReader(file, emit_chunks=True, record_size_limit=path.stat().st_size)
+        try:
+            for record in records.records:
+                if isinstance(record, Chunk):
+                    inner = breakup_chunk(record, validate_crc=True)
+                    found.chunks += 1
+                    for item in inner:
+                        keep(found, item)
+                elif isinstance(record, DataEnd | Footer):
+                    break  # the data section is whole: nothing was lost but the summary
+                else:
+                    keep(found, record)
+        except Exception as error:  # a record cut off or corrupt: what came before stays
+            found.end = (
+                f"a cut or corrupt record after chunk {found.chunks} ({type(error).__name__})"
+            )
+    if not any(record.name == WORLD for record in found.metadata):
+        raise LogError(
+            f"{path}: truncated (no footer) and nothing of a troop run survives "
+            f"(no {WORLD} metadata): the run was killed or the file was cut"
+        )
+    return found
+
+
+def keep(found: Salvage, record: Any) -> None:
+    if isinstance(record, Schema):
+        found.schemas[record.id] = record
+    elif isinstance(record, Channel):
+        found.channels[record.id] = record
+    elif isinstance(record, Metadata):
+        found.metadata.append(record)
+    elif isinstance(record, Message):
+        found.messages.append(record)
+
+
+def salvaged_log(path: Path, found: Salvage) -> RunLog:
+    """The RunLog of a salvaged log: incomplete, `truncated at step K (salvaged K steps)`."""
+    factory = DecoderFactory()
+    decoders: dict[int, Callable[[bytes], Any] | None] = {}
+    wanted = {POSES, COSTS, OBSTACLE_MAP}
+
+    def messages() -> Iterator[tuple[str, Any]]:
+        for message in found.messages:
+            channel = found.channels.get(message.channel_id)
+            if channel is None or channel.topic not in wanted:
+                continue
+            if channel.id not in decoders:
+                schema = found.schemas.get(channel.schema_id)
+                decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
+            decode_message = decoders[channel.id]
+            if decode_message is None:
+                raise LogError(f"{path}: {channel.topic} has no protobuf schema")
+            yield channel.topic, decode_message(message.data)
+
+    return run_log(path, found.decoded_metadata(), messages(), salvaged=found.end)
 
 
 def pose_arrays(messages: list[Any]) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,160 @@
+"""Recover a log cut short: a valid MCAP file of what survives of it, as `mcap recover` does.
+
+    python -m pipelines.recover RUN [RUN ...]     # RUN/run.mcap -> RUN/run.recovered.mcap
+    python -m pipelines.recover RUN.mcap --out FILE.mcap
+
+A run killed by SIGKILL or a power cut (or a full disk) leaves a `run.mcap` without its footer.
+Its records up to the last intact chunk (`pipelines.read.salvage`) are written again into a
+finished file with its summary and indexes, and a `troop.status` record: incomplete,
+`truncated at step K (salvaged K steps)`. A finished log with a corrupt chunk is recovered up to
+that chunk the same way (`corrupt after step K`). A finished, readable log needs nothing: the
+stage says so and writes nothing. The output never replaces a file: not run.mcap, not an
+earlier recovery.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import uuid
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO
+
+from mcap.writer import CompressionType, IndexType, Writer
+
+from pipelines.read import LogError, Salvage, each_run, finished, read_run, salvage
+from troop.log_contract import INCOMPLETE, LOG_FILE, POSES, STATUS
+
+RECOVERED = "run.recovered.mcap"
+
+
+def log_path(path: Path) -> Path:
+    return path / LOG_FILE if path.is_dir() else path
+
+
+def recover(path: Path, out: Path | None = None) -> str:
+    """Write what survives of the log at `path` (run folder or .mcap) to `out` (default: beside
+    it, run.recovered.mcap); returns the stage's line. Raises LogError."""
+    log = log_path(path)
+    if not log.is_file():
+        raise LogError(f"{log}: no such file")
+    out = out or log.with_name(RECOVERED)
+    if out.resolve() == log.resolve():
+        raise LogError(f"{out}: the output would replace the log itself; choose another --out")
+    if finished(log):
+        try:
+            intact = read_run(log)
+        except LogError:
+            intact = None  # a finished file with a corrupt chunk: recovered up to it
+        if intact is not None:
+            return f"{log}: finished and readable ({intact.status}): nothing to recover"
+        kind = "corrupt after"
+    else:
+        kind = "truncated at"
+    if out.exists():
+        raise LogError(f"{out} exists already; remove it or choose another --out")
+    if not out.parent.is_dir():
+        raise LogError(f"{out.parent}: no such folder")
+    found = salvage(log)
+    steps = poses(found) - 1
+    if steps < 0:
+        raise LogError(f"{log}: {kind.split()[0]} before the first step: nothing to recover")
+    reason = f"{kind} step {steps} (salvaged {steps} steps)"
+    write_new(out, lambda file: write_salvage(file, found, steps, reason))
+    return f"{log}: {reason}; wrote {out}"
+
+
+def poses(found: Salvage) -> int:
+    channels = {c.id for c in found.channels.values() if c.topic == POSES}
+    return sum(1 for message in found.messages if message.channel_id in channels)
+
+
+def write_salvage(file: IO[bytes], found: Salvage, steps: int, reason: str) -> None:
+    """The salvaged records as a finished MCAP file, as troop's recorder writes one (zstd
+    chunks, every index but attachments), its status last."""
+    writer = Writer(
+        file,
+        compression=CompressionType.ZSTD,
+        index_types=IndexType.ALL & ~IndexType.ATTACHMENT,
+    )
+    writer.start(profile="", library="troop pipelines.recover")
+    schemas = {
+        old: writer.register_schema(s.name, s.encoding, s.data) for old, s in found.schemas.items()
+    }
+    channels = {
+        old: writer.register_channel(
+            c.topic, c.message_encoding, schemas.get(c.schema_id, 0), dict(c.metadata)
+        )
+        for old, c in found.channels.items()
+    }
+    for record in found.metadata:
+        if record.name != STATUS:
+            writer.add_metadata(record.name, dict(record.metadata))
+    for message in found.messages:
+        if message.channel_id in channels:
+            writer.add_message(
+                channels[message.channel_id],
+                log_time=message.log_time,
+                data=message.data,
+                publish_time=message.publish_time,
+                sequence=message.sequence,
+            )
+    status = {
+        "status": json.dumps(INCOMPLETE),
+        "steps": json.dumps(steps),
+        "reason": json.dumps(reason),
+    }
+    writer.add_metadata(STATUS, status)
+    writer.finish()
+
+
+def write_new(path: Path, write: Callable[[IO[bytes]], None]) -> None:
+    """Write `path` through a uniquely named temporary file beside it, synced, then linked into
+    place: it appears whole or not at all, and never replaces a file that is there."""
+    partial = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.part")
+    try:
+        with partial.open("xb") as file:
+            write(file)
+            file.flush()
+            os.fsync(file.fileno())
+        link(partial, path)
+    except FileExistsError:
+        raise LogError(f"{path} exists already; remove it or choose another --out") from None
+    except OSError as error:
+        raise LogError(f"{path}: cannot write it ({error.strerror or error})") from None
+    finally:
+        partial.unlink(missing_ok=True)
+
+
+def link(partial: Path, path: Path) -> None:
+    """Put `partial` in place as `path`, which must not exist: a hard link, or where the file
+    system has none, a rename after checking."""
+    try:
+        os.link(partial, path)  # fails if path exists: never an overwrite
+    except FileExistsError:
+        raise
+    except OSError:  # no hard links here (some network and FUSE file systems)
+        if path.exists():
+            raise FileExistsError(path) from None
+        os.rename(partial, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m pipelines.recover",
+        description="Write a valid MCAP file (run.recovered.mcap beside it) of what survives of "
+        "a run.mcap cut short, marked incomplete.",
+    )
+    parser.add_argument("paths", nargs="+", type=Path, help="run folders or run.mcap files")
+    parser.add_argument("--out", type=Path, help="the recovered file (one path only)")
+    args = parser.parse_args(argv)
+    if args.out is not None and len(args.paths) > 1:
+        parser.error("--out goes with one path")
+    return each_run("recover", args.paths, lambda path: recover(path, args.out))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
