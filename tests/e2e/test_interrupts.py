@@ -1,9 +1,12 @@
-"""Ctrl-C (SIGINT) to `python -m troop.run`: mid-run, run.mcap is finished and marked incomplete;
-while the command is still starting, it ends with one line and writes nothing."""
+"""Ctrl-C (SIGINT), SIGTERM and SIGHUP to `python -m troop.run`: mid-run, run.mcap is finished
+and marked incomplete (the reason names the signal; "KeyboardInterrupt" for Ctrl-C) and the
+command exits with 128 + the signal's number; while the command is still starting, it ends with
+one line and writes nothing; a signal after the run ended says so, never "sweep"."""
 
 from __future__ import annotations
 
 import os
+import signal
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -14,12 +17,29 @@ from support.mcap_log import read_log
 
 LONG = ("scenario=swarm", "scenario.layout.n_vehicles=200", "scenario.max_steps=100000")
 STARTING = "interrupted before the run started"
+SIGNALS = {  # signal -> (exit status, the log's reason, the one-line message's mark)
+    signal.SIGINT: (130, "KeyboardInterrupt", "interrupted;"),
+    signal.SIGTERM: (143, "SIGTERM", "interrupted (SIGTERM);"),
+    signal.SIGHUP: (129, "SIGHUP", "interrupted (SIGHUP);"),
+}
 FIFO_WAITS = ("wait_for_partner", "fifo_open")  # Linux's wchan while open() waits for a reader
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.15, 0.3])
-def test_ctrl_c_finishes_the_mcap_marked_incomplete(cli: Cli, delay: float) -> None:
-    """Ctrl-C `delay` s after run.mcap starts growing: a finished file, nothing lost in it."""
+@pytest.mark.parametrize(
+    ("signum", "delay"),
+    [
+        (signal.SIGINT, 0.0),
+        (signal.SIGINT, 0.15),
+        (signal.SIGINT, 0.3),
+        (signal.SIGTERM, 0.15),
+        (signal.SIGHUP, 0.15),
+    ],
+)
+def test_a_signal_finishes_the_mcap_marked_incomplete(
+    cli: Cli, signum: signal.Signals, delay: float
+) -> None:
+    """The signal `delay` s after run.mcap starts growing: a finished file, nothing lost in it."""
+    status, reason, message = SIGNALS[signum]
     mcap = cli.run_dir / "run.mcap"
     process = cli.start(*LONG)
     try:
@@ -34,18 +54,19 @@ def test_ctrl_c_finishes_the_mcap_marked_incomplete(cli: Cli, delay: float) -> N
     except BaseException:
         process.kill()
         raise
-    out, err = interrupt(process)
+    out, err = interrupt(process, signum=signum)
 
     assert process.returncode != 0, out + err
     assert "Traceback" not in out + err
     assert "interrupted" in err
     # the interrupt came mid-run: the run's own message, not the one of a command still starting
-    assert process.returncode == 130, out + err
-    assert "is finished and marked incomplete" in err and STARTING not in err, err
+    assert process.returncode == status, out + err
+    assert message in err and "is finished and marked incomplete" in err, err
+    assert STARTING not in err, err
     log = read_log(mcap)
     assert log.summary is not None
     assert log.status["status"] == "incomplete"
-    assert log.status["reason"] == "KeyboardInterrupt"
+    assert log.status["reason"] == reason
     assert len(log.poses) > 0
     assert log.status["steps"] <= len(log.poses) <= log.status["steps"] + 1
     assert len(log.costs) == len(log.poses)
@@ -61,11 +82,11 @@ def test_ctrl_c_finishes_the_mcap_marked_incomplete(cli: Cli, delay: float) -> N
 # --- while starting ---------------------------------------------------------------------------
 
 
-def sigint_caught(pid: int) -> bool:
-    """Whether the process has a handler for SIGINT (bit SIGINT - 1 of SigCgt)."""
+def caught(pid: int, signum: int) -> bool:
+    """Whether the process has a handler for `signum` (bit signum - 1 of SigCgt)."""
     status = Path(f"/proc/{pid}/status").read_text()
-    (caught,) = (line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:"))
-    return bool(int(caught, 16) >> (2 - 1) & 1)  # SIGINT is 2
+    (mask,) = (line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(int(mask, 16) >> (signum - 1) & 1)
 
 
 def opening_a_fifo(pid: int) -> bool:
@@ -81,8 +102,10 @@ def wait_until(process: Process, condition: Callable[[], bool], what: str) -> No
         time.sleep(0.05)
 
 
-def test_ctrl_c_while_starting_is_quiet(cli: Cli) -> None:
-    """Ctrl-C while the command is provably still starting: one line, status 130, nothing written.
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_while_starting_is_quiet(cli: Cli, signum: signal.Signals) -> None:
+    """A signal while the command is provably still starting: one line, status 128 + its number,
+    nothing written.
 
     The user config dir gives Hydra a logging config (hydra/hydra_logging=fifo) whose file is a
     FIFO nobody reads: opening it for writing blocks. Hydra opens it once it has composed the
@@ -104,17 +127,42 @@ def test_ctrl_c_while_starting_is_quiet(cli: Cli) -> None:
     )
     process = cli.start("--config-dir", str(cli.cwd / "myconf"), "hydra/hydra_logging=fifo", *LONG)
     try:
-        wait_until(process, lambda: sigint_caught(process.pid), "SIGINT had a handler")
+        wait_until(process, lambda: caught(process.pid, signum), f"{signum.name} had a handler")
         wait_until(process, lambda: opening_a_fifo(process.pid), "blocked opening the FIFO")
     except BaseException:
         process.kill()
         raise
     assert not cli.run_dir.exists()  # still starting: no run folder yet
-    out, err = interrupt(process)
+    out, err = interrupt(process, signum=signum)
 
-    assert process.returncode == 130, out + err
+    assert process.returncode == 128 + signum, out + err
     assert "Traceback" not in out + err
     lines = (out + err).splitlines()
     assert len(lines) == 1 and STARTING in lines[0], out + err
     assert not cli.run_dir.exists()
     assert list(cli.cwd.rglob("run.mcap")) == []
+
+
+# --- after the run ------------------------------------------------------------------------------
+
+LATE_CALLBACK = """
+import os, signal
+from hydra.experimental.callback import Callback
+
+class Late(Callback):
+    def on_run_end(self, config, **kwargs):  # after the task function returned
+        os.kill(os.getpid(), signal.SIGINT)
+"""
+
+
+def test_ctrl_c_after_a_single_run_ended_never_says_sweep(cli: Cli) -> None:
+    """Ctrl-C in Hydra's last steps, after `main` returned (a callback of the user's, importable
+    from the cwd, sends it): the run is complete, and the one line says so."""
+    (cli.cwd / "late.py").write_text(LATE_CALLBACK)
+    result = cli("seed=3", "scenario.max_steps=5", "+hydra.callbacks.late._target_=late.Late")
+    assert result.returncode == 130, output(result)
+    assert "Traceback" not in output(result)
+    assert "sweep" not in output(result)
+    assert "interrupted after the run ended; its folder is complete" in result.stderr
+    assert (cli.run_dir / "run.json").exists()
+    assert read_log(cli.run_dir / "run.mcap").status["status"] == "complete"

@@ -76,11 +76,18 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(cli: Cli) ->
     deadline = time.monotonic() + 120
     while len(list(folder.glob("*/run.json"))) < 2 and time.monotonic() < deadline:
         time.sleep(0.05)
-    interrupt(process)
+    out, err = interrupt(process)
     finished = {
         p.parent.name: p.parent.joinpath("run.mcap").read_bytes() for p in folder.glob("*/run.json")
     }
     assert 2 <= len(finished) < 6
+    # honest totals: of the sweep's 6 jobs, not of the job folders there are
+    totals = re.search(r": (\d) of 6 complete, 0 failed, (\d) incomplete, (\d) not started", out)
+    assert totals, out + err
+    complete, incomplete, not_started = map(int, totals.groups())
+    assert len(finished) <= complete <= len(finished) + 1  # one may end as the signal comes
+    assert complete + incomplete + not_started == 6 and not_started >= 1, out
+    assert "sweep interrupted; run the same command again" in err, err
     stamps = {name: (folder / name / "run.mcap").stat().st_mtime_ns for name in finished}
 
     result = cli.sweep(*grid)

@@ -1,14 +1,17 @@
 """Sweeps through the real CLI: the launchers agree, failures are tabled, a swept config group
-gets its table and figure."""
+gets its table and figure, SIGTERM to a joblib sweep reaches its workers."""
 
 from __future__ import annotations
 
 import importlib.util
+import signal
+import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
-from support.cli import Cli
+from support.cli import Cli, interrupt, output, rerun
+from support.mcap_log import chunks_on_disk, read_log
 
 QUICK = ("scenario.max_steps=40", "record.rrd=false")
 METRICS = ["seed", "planner.n_directions", "steps", "arrived", "min_separation", "contacts"]
@@ -42,6 +45,7 @@ def test_a_failing_job_does_not_lose_the_others(cli: Cli) -> None:
     assert result.returncode == 1
     assert "Traceback" not in result.stdout + result.stderr
     assert "scenario.obstacles: placed only" in result.stderr
+    assert "2 of 4 complete, 2 failed, 0 incomplete, 0 not started" in result.stdout
     runs = runs_table(folder)
     assert len(runs) == 4
     failed = runs[runs["status"] == "failed"]
@@ -79,3 +83,33 @@ def test_sweeping_a_config_group_gives_its_table_and_figure(cli: Cli) -> None:
     summary = pd.read_csv(folder / "summary.csv")
     assert sorted(summary["planner"]) == ["paper", "passino"]
     assert (folder / "figures" / "success_by_planner.png").stat().st_size > 10_000
+
+
+def test_sigterm_to_a_joblib_sweep_finishes_its_workers_files(cli: Cli) -> None:
+    """SIGTERM to the sweep's own process only (as `timeout` or Kubernetes send it): it passes the
+    signal on to its two workers, which finish their run.mcap marked incomplete before the pool
+    is torn down; the totals count the jobs that never started."""
+    folder = cli.sweep_dir
+    long = ("scenario=swarm", "scenario.layout.n_vehicles=100", "scenario.max_steps=100000")
+    grid = ("seed=range(0,6)", *long, "record.rrd=false", "hydra/launcher=joblib")
+    process = cli.start("-m", *grid, "hydra.launcher.n_jobs=2")
+    deadline = time.monotonic() + 120
+    while sum(chunks_on_disk(log) > 0 for log in folder.glob("*/run.mcap")) < 2:
+        assert process.poll() is None, "the sweep ended before it was signalled"
+        assert time.monotonic() < deadline, "two workers did not start writing within 120 s"
+        time.sleep(0.05)
+    out, err = interrupt(process, timeout=90, signum=signal.SIGTERM)
+
+    assert process.returncode == 143, out + err
+    assert "Traceback" not in out + err
+    logs = sorted(folder.glob("*/run.mcap"))
+    assert len(logs) == 2, logs
+    for log in logs:
+        status = read_log(log).status  # finished: it has its summary and status
+        assert status == {**status, "status": "incomplete", "reason": "SIGTERM"}
+        check = rerun("mcap", "check", log)
+        assert check.returncode == 0, output(check)
+    assert err.count("troop: error: interrupted (SIGTERM); ") == 2, err
+    assert err.count("run.mcap is finished and marked incomplete\n") == 2, err
+    assert "0 of 6 complete, 0 failed, 2 incomplete, 4 not started" in out, out
+    assert "sweep interrupted (SIGTERM); run the same command again to finish it" in err, err

@@ -84,9 +84,12 @@ def start(
     )
 
 
-def interrupt(process: Process, timeout: float = 60) -> tuple[str, str]:
-    """Ctrl-C (SIGINT) to a started command: its (stdout, stderr) once it has ended."""
-    process.send_signal(signal.SIGINT)
+def interrupt(
+    process: Process, timeout: float = 60, signum: int = signal.SIGINT
+) -> tuple[str, str]:
+    """Ctrl-C (SIGINT), or `signum`, to a started command: its (stdout, stderr) once it has
+    ended."""
+    process.send_signal(signum)
     try:
         return process.communicate(timeout=timeout)
     finally:

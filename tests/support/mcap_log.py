@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 from collections import defaultdict
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -107,3 +108,35 @@ def stamp_ns(timestamp: Any) -> int:
 
 def log_time(k: int, dt: float) -> int:
     return EPOCH_NS + round(k * dt * 1e9)
+
+
+CHUNK_OPCODE = 0x06
+
+
+def chunks_on_disk(path: Path) -> int:
+    """How many whole chunk records a log being written holds so far (record headers only: a
+    record is an opcode byte and a little-endian u64 length)."""
+    if not path.exists():
+        return 0
+    size = path.stat().st_size
+    chunks, offset = 0, 8  # past the magic bytes
+    with path.open("rb") as file:
+        while offset + 9 <= size:
+            file.seek(offset)
+            opcode, length = struct.unpack("<BQ", file.read(9))
+            if offset + 9 + length > size:
+                break
+            chunks += opcode == CHUNK_OPCODE
+            offset += 9 + length
+    return chunks
+
+
+def first_chunk_offset(data: bytes) -> int:
+    """Where a log's first chunk record starts (after the header and the metadata records)."""
+    offset = 8
+    while offset + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, offset)
+        if opcode == CHUNK_OPCODE:
+            return offset
+        offset += 9 + length
+    raise ValueError("no chunk record")

@@ -1,0 +1,92 @@
+"""troop.app.signals with real signals, in-process: SIGINT, SIGTERM and SIGHUP raised inside the
+loop are held until the step's writes are done, then finish the run as incomplete with the
+signal's name as the reason, and give the exit status 128 + its number."""
+
+from __future__ import annotations
+
+import signal
+from collections.abc import Callable, Iterator
+
+import pytest
+from support.runs import Kept, composed
+
+from troop.app import signals
+from troop.app.lifecycle import record_run
+from troop.app.recorders import make_header
+from troop.core.loop import simulate
+from troop.core.planners import make_planner
+from troop.core.scenario import build_scenario
+from troop.core.seeding import stream
+from troop.core.state import StepRecord
+from troop.record.recorder import RunOutcome
+
+
+@pytest.fixture
+def handlers() -> Iterator[None]:
+    """troop's handlers for the test, pytest's own again after it. Before them, a signal that
+    troop does not take over fails the test (instead of ending the test process)."""
+    saved = {s: signal.getsignal(s) for s in signals.HANDLED}
+
+    def not_handled(signum: int, frame: object) -> None:
+        pytest.fail(f"{signal.Signals(signum).name} was not handled")
+
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, not_handled)
+    signals.started()
+    try:
+        yield
+    finally:
+        for signum, handler in saved.items():
+            signal.signal(signum, handler)
+
+
+class Signaller(Kept):
+    """Keeps what it is handed, and sends `signum` to this process while it records step `at`."""
+
+    def __init__(self, at: int, signum: int) -> None:
+        super().__init__()
+        self.at, self.signum = at, signum
+
+    def record(self, step: StepRecord) -> None:
+        if step.step == self.at:
+            signal.raise_signal(self.signum)
+        super().record(step)
+
+
+@pytest.mark.parametrize(
+    ("signum", "reason", "status"),
+    [
+        (signal.SIGINT, "KeyboardInterrupt", 130),
+        (signal.SIGTERM, "SIGTERM", 143),
+        (signal.SIGHUP, "SIGHUP", 129),
+    ],
+)
+def test_a_signal_in_a_write_is_held_then_finishes_the_run_as_incomplete(
+    handlers: None, signum: signal.Signals, reason: str, status: int
+) -> None:
+    config, resolved = composed("seed=3", "scenario.max_steps=40")
+    scenario = build_scenario(config.scenario, config.seed)
+    planner = make_planner(config.planner)
+    header = make_header(config, scenario, planner, resolved, "test")
+    steps = simulate(scenario, planner, stream(config.seed, "perturbation"))
+    sender, log = Signaller(at=6, signum=signum), Kept()
+    with pytest.raises(KeyboardInterrupt) as raised:
+        record_run(steps, lambda: header, [sender], log)
+    # held until every recorder had step 6: the log, fed after the sender, has it too
+    assert [s.step for s in log.steps] == list(range(7))
+    assert log.outcome == RunOutcome(complete=False, steps=6, reason=reason)
+    assert signals.reason(raised.value) == reason
+    assert signals.exit_status(raised.value) == status
+
+
+def test_the_handlers_are_back_after_a_held_block(handlers: None) -> None:
+    before: dict[signal.Signals, Callable[..., object] | int | None] = {
+        s: signal.getsignal(s) for s in signals.HANDLED
+    }
+    with signals.interrupts_held():
+        assert all(signal.getsignal(s) is not before[s] for s in signals.HANDLED)
+    assert {s: signal.getsignal(s) for s in signals.HANDLED} == before
+    with pytest.raises(signals.Interrupted) as raised, signals.interrupts_held():
+        signal.raise_signal(signal.SIGTERM)
+        signal.raise_signal(signal.SIGHUP)  # the first one held is the one delivered
+    assert raised.value.signum == signal.SIGTERM
