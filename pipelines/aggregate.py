@@ -109,8 +109,8 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
         return {**row, **swept, "status": "failed", "reason": failure, "verified": False}
     try:
         verified, summary = verified_metrics(folder)
-    except LogError as error:
-        return {**row, **swept, "status": "failed", "reason": str(error), "verified": False}
+    except LogError as error:  # failed; incomplete if it stopped before its first step
+        return {**row, **swept, "status": error.status, "reason": str(error), "verified": False}
     except Exception as error:  # a log this version cannot summarise: its row, not a crash
         reason = f"{folder}: cannot be summarised ({type(error).__name__}: {error})"
         return {**row, **swept, "status": "failed", "reason": reason, "verified": False}

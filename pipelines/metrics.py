@@ -33,7 +33,15 @@ from scipy.spatial import cKDTree
 from pipelines.integrity import Entry, as_entry, digest_entry, read_recorded
 from pipelines.read import RunLog, each_run, read_run
 from troop.atomic import Digest, file_digest, write_atomically, write_json
-from troop.log_contract import LOG_FILE, METRICS_FILE, SHA256, SIZE, TIMING_FILE, VEHICLES_TABLE
+from troop.log_contract import (
+    COMPLETE,
+    LOG_FILE,
+    METRICS_FILE,
+    SHA256,
+    SIZE,
+    TIMING_FILE,
+    VEHICLES_TABLE,
+)
 
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
@@ -317,8 +325,11 @@ def main(argv: list[str] | None = None) -> int:
 
     def work(path: Path) -> str:
         summary = metrics(path, rule)
+        status = summary["status"]
+        if status != COMPLETE:
+            status = f"{status} ({summary['reason']})"
         return (
-            f"{summary['run']}: {summary['status']}, {summary['arrived']} of "
+            f"{summary['run']}: {status}, {summary['arrived']} of "
             f"{summary['n_vehicles']} arrived, success={summary['success']}"
         )
 
