@@ -18,6 +18,8 @@ hydra:
     dir: outputs/multirun/${troop.sweep_name:}
     subdir: ${hydra.job.override_dirname}
   callbacks:
+    checks:  # a single run is checked before Hydra makes its folder
+      _target_: troop.app.preflight.RunChecks
     sweep:
       _target_: troop.app.sweep.SweepCallbacks
   job_logging:

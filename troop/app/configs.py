@@ -11,13 +11,21 @@ import dataclasses
 import hashlib
 import importlib.util
 import json
+import os
+import re
+import sys
 from pathlib import Path
 from typing import Any
 
 from hydra import compose, initialize_config_module
+from hydra._internal.utils import get_args_parser
+from hydra.core.config_search_path import ConfigSearchPath
 from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
+from hydra.core.plugins import Plugins
+from hydra.plugins.search_path_plugin import SearchPathPlugin
 from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from troop.config.rules import validate
 from troop.config.schema import Config, ContourPlannerConfig
@@ -32,6 +40,25 @@ def config_path() -> str:
     if importlib.util.find_spec("troop.conf") is not None:
         return "pkg://troop.conf"
     return str(Path(__file__).resolve().parents[2] / "conf")
+
+
+class UserConfigsFirst(SearchPathPlugin):
+    """`--config-dir DIR` before the shipped configs: `DIR/scenario/two_groups.yaml` replaces
+    the shipped `two_groups`. (Hydra itself puts DIR after them, so a file with a shipped name
+    would be ignored.) Hydra still adds DIR after them too, and checks that it exists."""
+
+    def manipulate_search_path(self, search_path: ConfigSearchPath) -> None:
+        args, _ = get_args_parser().parse_known_args(sys.argv[1:])
+        if args.config_dir is None or not os.path.isdir(args.config_dir):
+            return  # Hydra reports a missing folder
+        folder = f"file://{os.path.abspath(args.config_dir)}"
+        search_path.prepend(provider="troop --config-dir", path=folder, anchor="main")
+
+
+def user_configs_first() -> None:
+    """Let the command's `--config-dir` take precedence over the shipped configs (the CLI only:
+    it reads sys.argv)."""
+    Plugins.instance().register(UserConfigsFirst)
 
 
 def check_known_keys(node: Any, key: str = "") -> None:
@@ -65,10 +92,25 @@ def load_config(cfg: DictConfig) -> Config:
     if missing:
         raise UserError(f"{missing[0]}: no value given (every key needs one; see conf/)")
     check_known_keys(cfg)
-    config = OmegaConf.to_object(cfg)
+    try:
+        config = OmegaConf.to_object(cfg)
+    except OmegaConfBaseException as error:  # a key deleted by a `~` override, say
+        raise UserError(unbuilt(error)) from None
     assert isinstance(config, Config)
     validate(config)
     return config
+
+
+def unbuilt(error: OmegaConfBaseException) -> str:
+    """Why OmegaConf could not build the schema's dataclasses, naming the key."""
+    node = getattr(error, "full_key", None) or ""
+    missing = re.search(r"missing \d+ required positional arguments?: (.*)", str(error))
+    if missing:
+        name = re.findall(r"'(\w+)'", missing[1])[0]
+        key = f"{node}.{name}" if node else name
+        return f"{key}: no value given (every key needs one; a '~' override deletes it)"
+    reason = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
+    return f"{node or 'config'}: {reason}"
 
 
 def resolved_config(cfg: DictConfig) -> dict[str, Any]:

@@ -10,11 +10,14 @@ from __future__ import annotations
 import logging
 import sys
 import time
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 from omegaconf import DictConfig
 
+from troop.app.budget import check_memory
 from troop.app.configs import digest, load_config, recording_id, resolved_config
 from troop.app.lifecycle import record_run
 from troop.app.progress import ProgressLine
@@ -28,24 +31,60 @@ from troop.app.recorders import (
 from troop.app.report import describe, write_timing
 from troop.atomic import write_json
 from troop.config.rules import check_vehicle_indices
+from troop.config.schema import Config
 from troop.core.loop import RunTally, simulate
 from troop.core.planners import make_planner
-from troop.core.scenario import build_scenario
+from troop.core.planners.base import Planner
+from troop.core.scenario import build_scenario, check_contour
 from troop.core.seeding import stream
+from troop.core.state import Scenario
 from troop.log_contract import DONE_FILE, METRICS_FILE, RUN_OUTPUTS, TIMING_FILE
 
 log = logging.getLogger("troop")
 
 
+@dataclass(frozen=True)
+class Prepared:
+    """A run's checked config, built scenario and planner: every check passed, nothing written."""
+
+    config: Config
+    scenario: Scenario
+    planner: Planner
+    resolved: dict[str, Any]
+
+
+kept: Prepared | None = None  # prepared before Hydra made the run folder (troop.app.preflight)
+
+
+def prepare(cfg: DictConfig, keep: bool = False) -> Prepared:
+    """Check `cfg` and build what it runs; raises UserError before any large allocation or write.
+
+    keep=True holds the result for the `run` of the same config that follows (a single run is
+    checked before Hydra writes its folder, then run without building it twice).
+    """
+    global kept
+    held, kept = kept, None
+    if held is not None and not keep and held.resolved == resolved_config(cfg):
+        return held
+    config = load_config(cfg)  # first: it names a key left without a value
+    resolved = resolved_config(cfg)
+    check_memory(config)  # before the scenario's arrays: the estimate needs the config only
+    scenario = build_scenario(config.scenario, config.seed)
+    planner = make_planner(config.planner)
+    check_contour(scenario, planner.contour)
+    check_vehicle_indices(config.record.costs.listed, scenario.n_vehicles)
+    prepared = Prepared(config, scenario, planner, resolved)
+    kept = prepared if keep else None
+    return prepared
+
+
 def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
     """Run the composed config `cfg` (without Hydra's own section), writing into `out_dir`."""
     started = time.perf_counter()
-    config = load_config(cfg)
-    scenario = build_scenario(config.scenario, config.seed)
-    planner = make_planner(config.planner)
-    resolved = resolved_config(cfg)
+    prepared = prepare(cfg)
+    config, scenario, planner = prepared.config, prepared.scenario, prepared.planner
+    resolved = prepared.resolved
     record = config.record
-    check_vehicle_indices(record.costs.listed, scenario.n_vehicles)
     rid = recording_id(scenario.name, config.seed, resolved)
     out_dir.mkdir(parents=True, exist_ok=True)
     with claimed_outputs(out_dir, wanted_files(record)):

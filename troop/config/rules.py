@@ -17,6 +17,12 @@ from troop.errors import ConfigError
 
 Rule = Callable[[Any, str], None]  # (value, its full key) -> None, or raise ConfigError
 
+# Bounds that keep every stage far from overflow, in one place (the README's "Bounds"):
+LIMIT = 1e6  # |coordinate|, every length, weight and time step: squares and sums stay < 1e14
+SMALLEST_WIDTH = 1e-6  # Gaussian widths: 1 / width^2 stays finite, (distance / width)^2 < 1e25
+COUNT_LIMIT = 2**31 - 1  # vehicles, directions, obstacles, steps: the log's 32-bit indices
+SEED_LIMIT = 2**63 - 1  # seeds: an int64 in the aggregate's tables
+
 
 def rules(*checks: Rule) -> dict[str, tuple[Rule, ...]]:
     """Field metadata carrying `checks`, applied by `validate` to the field's value."""
@@ -41,25 +47,50 @@ def validate(config: Any, key: str = "") -> None:
         check(key)
 
 
+def finite(value: float) -> bool:
+    """A finite number (Python's ints are, however large: math.isfinite would overflow)."""
+    return isinstance(value, int) or math.isfinite(value)
+
+
 def at_least(low: float) -> Rule:
     def rule(value: float, key: str) -> None:
-        if not (value >= low and math.isfinite(value)):
+        if not (value >= low and finite(value)):
             raise ConfigError(key, f"a finite number >= {low}", value)
 
     return rule
 
 
 def at_most(high: float) -> Rule:
+    bound = f"{high}" if isinstance(high, int) else f"{high:g}"
+
     def rule(value: float, key: str) -> None:
         if not value <= high:
-            raise ConfigError(key, f"<= {high}", value)
+            raise ConfigError(key, f"<= {bound}", value)
 
     return rule
 
 
+limited = at_most(LIMIT)  # lengths, weights, times: at most LIMIT
+counted = at_most(COUNT_LIMIT)  # counts and indices: they fit the log's 32-bit fields
+
+
 def positive(value: float, key: str) -> None:
-    if not (value > 0 and math.isfinite(value)):
+    """A length, weight or time: finite, > 0 and <= LIMIT."""
+    if not (value > 0 and finite(value)):
         raise ConfigError(key, "a finite number > 0", value)
+    limited(value, key)
+
+
+def nonnegative(value: float, key: str) -> None:
+    """A length or weight that may be 0: finite, >= 0 and <= LIMIT."""
+    at_least(0.0)(value, key)
+    limited(value, key)
+
+
+def gaussian_width(value: float, key: str) -> None:
+    """A Gaussian width: SMALLEST_WIDTH <= value <= LIMIT."""
+    at_least(SMALLEST_WIDTH)(value, key)
+    limited(value, key)
 
 
 def optional(rule: Rule) -> Rule:
@@ -83,12 +114,13 @@ def each(rule: Rule) -> Rule:
 
 
 def ordered_range(low: float = 0.0, positive_high: bool = False) -> Rule:
-    """[lo, hi] with low <= lo <= hi, finite (and hi > 0 with `positive_high`)."""
+    """[lo, hi] with low <= lo <= hi <= LIMIT, finite (and hi > 0 with `positive_high`)."""
 
     def rule(values: Sequence[float], key: str) -> None:
-        finite = all(math.isfinite(v) for v in values)
-        if len(values) != 2 or not finite or not low <= values[0] <= values[1]:
+        numbers = all(finite(v) for v in values)
+        if len(values) != 2 or not numbers or not low <= values[0] <= values[1]:
             raise ConfigError(key, f"[lo, hi] with {low} <= lo <= hi", list(values))
+        limited(values[1], f"{key}[1]")
         if positive_high:
             positive(values[1], f"{key}[1]")
 
@@ -101,10 +133,19 @@ def positive_low(values: Sequence[float], key: str) -> None:
     positive(values[0], f"{key}[0]")
 
 
+def width_range(values: Sequence[float], key: str) -> None:
+    """[lo, hi] ordered with lo >= SMALLEST_WIDTH: Gaussian widths."""
+    ordered_range()(values, key)
+    gaussian_width(values[0], f"{key}[0]")
+
+
 def point(values: Sequence[float], key: str) -> None:
+    """[x, y], two finite numbers with |x|, |y| <= LIMIT."""
     numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-    if len(values) != 2 or not numbers or not all(math.isfinite(v) for v in values):
-        raise ConfigError(key, "a point [x, y] of two finite numbers", list(values))
+    if len(values) != 2 or not numbers or not all(finite(v) and abs(v) <= LIMIT for v in values):
+        raise ConfigError(
+            key, f"a point [x, y] of two finite numbers within +-{LIMIT:g}", list(values)
+        )
 
 
 def check_vehicle_indices(listed: Sequence[int], n_vehicles: int) -> None:

@@ -12,17 +12,25 @@ from enum import Enum
 from typing import Any
 
 from troop.config.rules import (
+    SEED_LIMIT,
     at_least,
     at_most,
+    counted,
     each,
+    gaussian_width,
+    nonnegative,
     optional,
     ordered_range,
     point,
     positive,
     positive_low,
     rules,
+    width_range,
 )
 from troop.errors import ConfigError
+
+LOG_SECONDS = 1e9  # max_steps * dt: the log's clock (ns after 2000-01-01) stays inside int64
+MAX_TRIES = 10**9  # obstacle placement draws (a time budget also stops it: troop.core.scenario)
 
 
 class ObstacleCombine(Enum):
@@ -48,7 +56,7 @@ class ClampAt(Enum):
 @dataclass
 class PerturbationConfig:
     enabled: bool  # the artificial perturbation of Steps 13-14
-    fraction: float = field(metadata=rules(at_least(0.0)))  # largest length, x the vehicle's step
+    fraction: float = field(metadata=rules(nonnegative))  # largest length, x the vehicle's step
     side: PerturbationSide
 
 
@@ -62,16 +70,16 @@ class PlannerConfig:
 class ContourPlannerConfig(PlannerConfig):
     """The sampled-contour planner of Sanyal et al. (2012) (Section 4.1) and Passino."""
 
-    n_directions: int = field(metadata=rules(at_least(3)))  # N: points, theta_m = m*2*pi/N
+    n_directions: int = field(metadata=rules(at_least(3), counted))  # N: points, theta_m = m*2*pi/N
     contour_radius: float = field(metadata=rules(positive))  # r: radius of the sampled contour
-    w_obstacle: float = field(metadata=rules(at_least(0.0)))  # w1
+    w_obstacle: float = field(metadata=rules(nonnegative))  # w1
     obstacle_combine: ObstacleCombine  # sum (eq. 12) or max (Passino) of the peaks
     obstacle_cutoff: float | None = field(metadata=rules(optional(positive)))  # drop obstacles
     # farther than r + this many v_i (null: never)
-    w_goal: float = field(metadata=rules(at_least(0.0)))  # w2
+    w_goal: float = field(metadata=rules(nonnegative))  # w2
     goal_cost: GoalCost
-    w_neighbour: float = field(metadata=rules(at_least(0.0)))  # other vehicles' peaks (0: off)
-    neighbour_width: float = field(metadata=rules(positive))  # width of a neighbour's peak
+    w_neighbour: float = field(metadata=rules(nonnegative))  # other vehicles' peaks (0: off)
+    neighbour_width: float = field(metadata=rules(gaussian_width))  # width of a neighbour's peak
     neighbour_cutoff: float = field(metadata=rules(positive))  # peaks beyond this many widths
     # are dropped (< exp(-cutoff^2))
     perturbation: PerturbationConfig
@@ -91,26 +99,26 @@ class BoxConfig:
 class ObstacleSpec:
     centre: list[float] = field(metadata=rules(point))  # x_s^i
     weight: float = field(metadata=rules(positive))  # c_i
-    width: float = field(metadata=rules(positive))  # v_i
+    width: float = field(metadata=rules(gaussian_width))  # v_i
 
 
 @dataclass
 class ObstaclesConfig:
-    count: int = field(metadata=rules(at_least(0)))  # random obstacles (besides `fixed`)
+    count: int = field(metadata=rules(at_least(0), counted))  # random obstacles (besides `fixed`)
     weight_range: list[float] = field(metadata=rules(positive_low))  # c_i ~ U[lo, hi]
-    width_range: list[float] = field(metadata=rules(positive_low))  # v_i ~ U[lo, hi]
-    gap: float = field(metadata=rules(at_least(0.0)))  # centres >= v_i + v_j + gap apart
-    clearance: float = field(metadata=rules(at_least(0.0)))  # starts/goals >= core + this
+    width_range: list[float] = field(metadata=rules(width_range))  # v_i ~ U[lo, hi]
+    gap: float = field(metadata=rules(nonnegative))  # centres >= v_i + v_j + gap apart
+    clearance: float = field(metadata=rules(nonnegative))  # starts/goals >= core + this
     region: BoxConfig | None  # where random centres may fall (null: the workspace)
     fixed: list[ObstacleSpec]  # hand-placed obstacles
-    max_tries: int = field(metadata=rules(at_least(1)))  # placement draws before giving up
+    max_tries: int = field(metadata=rules(at_least(1), at_most(MAX_TRIES)))  # draws
 
 
 @dataclass
 class LayoutConfig:
     """Starts and goals generated from the seed (for large troops)."""
 
-    n_vehicles: int = field(metadata=rules(at_least(0)))  # 0: starts and goals are listed
+    n_vehicles: int = field(metadata=rules(at_least(0), counted))  # 0: listed instead
     n_groups: int  # goal areas along the top edge; vehicle i belongs to group i % n_groups
     spacing: float  # distance between neighbouring start slots and goal slots
 
@@ -135,19 +143,25 @@ class ScenarioConfig:
     layout: LayoutConfig  # n_vehicles > 0: generate starts and goals instead
     step_range: list[float] = field(metadata=rules(ordered_range(positive_high=True)))
     # lambda_i ~ U[lo, hi]
-    vehicle_radius: float = field(metadata=rules(at_least(0.0)))  # two touch below 2 radii
-    safe_distance: float = field(metadata=rules(at_least(0.0)))  # Step 10: closer pairs shift
+    vehicle_radius: float = field(metadata=rules(nonnegative))  # two touch below 2 radii
+    safe_distance: float = field(metadata=rules(nonnegative))  # Step 10: closer pairs shift
     goal_tolerance: float | None = field(metadata=rules(optional(positive)))  # arrived within
     # this distance (null: never stop)
-    core_radius: float = field(metadata=rules(at_least(0.0)))  # core: distance < this * v_i
-    max_steps: int = field(metadata=rules(at_least(1)))
+    core_radius: float = field(metadata=rules(nonnegative))  # core: distance < this * v_i
+    max_steps: int = field(metadata=rules(at_least(1), counted))
     dt: float = field(metadata=rules(positive))  # sample time T: log time of step k is k*dt
     clamp_at: ClampAt
     obstacles: ObstaclesConfig
 
     def check(self, key: str) -> None:
         """A listed troop needs a workspace, starts, goals and a goal per start; a generated
-        layout lists none of them."""
+        layout lists none of them; the log's clock holds max_steps * dt."""
+        if self.max_steps * self.dt > LOG_SECONDS:
+            raise ConfigError(
+                f"{key}.max_steps",
+                f"max_steps * dt <= {LOG_SECONDS:g} s (dt={self.dt}: the log's clock)",
+                self.max_steps,
+            )
         if self.layout.n_vehicles > 0:
             if self.starts or self.goals or self.vehicle_goal:
                 raise ConfigError(
@@ -203,14 +217,14 @@ class RecordConfig:
     metrics: bool  # run the metrics stage on run.mcap at the end (needs mcap)
     costs: CostsConfig
     map_cells: int = field(metadata=rules(at_least(2), at_most(4000)))  # map cells per side
-    block_steps: int = field(metadata=rules(at_least(1)))  # .rrd columns of this many steps
+    block_steps: int = field(metadata=rules(at_least(1), counted))  # .rrd columns of steps
     viewer: Viewer  # also stream the Rerun recording to a live viewer
     viewer_url: str  # for viewer=connect
 
 
 @dataclass
 class Config:
-    seed: int = field(metadata=rules(at_least(0)))  # drives every random stream
+    seed: int = field(metadata=rules(at_least(0), at_most(SEED_LIMIT)))  # every stream
     scenario: ScenarioConfig
     planner: PlannerConfig  # one of the `planner` group's schemas (ContourPlannerConfig, ...)
     record: RecordConfig

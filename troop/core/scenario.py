@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
+from troop.config.rules import LIMIT
 from troop.config.schema import BoxConfig, LayoutConfig, ObstaclesConfig, ScenarioConfig
+from troop.core.planners.base import Contour
 from troop.core.seeding import stream
 from troop.core.state import Scenario
 from troop.core.world import Obstacles, Workspace, World
@@ -26,6 +29,7 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
         goals = np.asarray(config.goals, dtype=float).reshape(-1, 2)
         vehicle_goal = np.asarray(config.vehicle_goal, dtype=np.intp)
         targets = goals[vehicle_goal]
+    check_steps(workspace, list(config.step_range))
     check_inside(workspace, starts, "scenario.starts")
     check_inside(workspace, goals, "scenario.goals")
     region = workspace if config.obstacles.region is None else box(config.obstacles.region)
@@ -63,6 +67,32 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     )
 
 
+PLACEMENT_SECONDS = 10.0  # obstacle placement gives up after this long, whatever max_tries
+
+
+def workspace_size(workspace: Workspace) -> float:
+    """The workspace's longest side: no step or contour radius may exceed it."""
+    return float(np.max(workspace.upper - workspace.lower))
+
+
+def check_steps(workspace: Workspace, step_range: list[float]) -> None:
+    if step_range[1] > workspace_size(workspace):
+        raise ScenarioError(
+            f"scenario.step_range: expected steps at most the workspace's longest side "
+            f"{workspace_size(workspace):g}, got {step_range}"
+        )
+
+
+def check_contour(scenario: Scenario, contour: Contour) -> None:
+    """The planner's contour radius is at most the workspace's longest side."""
+    side = workspace_size(scenario.world.workspace)
+    if contour.radius > side:
+        raise ScenarioError(
+            f"planner.contour_radius: expected at most the workspace's longest side {side:g}, "
+            f"got {contour.radius:g}"
+        )
+
+
 def box(config: BoxConfig) -> Workspace:
     return Workspace(np.asarray(config.lower, dtype=float), np.asarray(config.upper, dtype=float))
 
@@ -94,12 +124,14 @@ def place_obstacles(
     weights = [spec.weight for spec in config.fixed]
     widths = [spec.width for spec in config.fixed]
     tries = 0
+    deadline = time.monotonic() + PLACEMENT_SECONDS
     while len(weights) < len(config.fixed) + config.count:
-        if tries == config.max_tries:
+        if tries == config.max_tries or (tries % 1024 == 0 and time.monotonic() > deadline):
             placed = len(weights) - len(config.fixed)
+            spent = f"{tries} tries" + ("" if tries == config.max_tries else " (time is up)")
             raise ScenarioError(
                 f"scenario.obstacles: placed only {placed} of {config.count} random obstacles "
-                f"in {config.max_tries} tries; expected room for them in the region "
+                f"in {spent}; expected room for them in the region "
                 f"{region.lower.tolist()}..{region.upper.tolist()} with gap={config.gap}, "
                 f"clearance={config.clearance}, width_range={list(config.width_range)} "
                 "(fewer or narrower obstacles, a smaller gap or a larger workspace)"
@@ -144,6 +176,11 @@ def generated_layout(
     group_rows = math.ceil(per_group / group_cols)
     band = max(rows, group_rows) * s
     side = max(cols * s, 3 * band + 4 * s)
+    if side / 2 > LIMIT:
+        raise ScenarioError(
+            f"scenario.layout: the generated workspace reaches +-{side / 2:g}, beyond troop's "
+            f"bound on coordinates +-{LIMIT:g}; expected fewer vehicles or a smaller spacing"
+        )
     lower = np.array([-side / 2, -side / 2])
     workspace = Workspace(lower, -lower)
     slot = (np.arange(cols) + 0.5) * (side / cols) - side / 2

@@ -1,0 +1,180 @@
+"""The memory a run will need, estimated from its config before anything is allocated.
+
+Every large array of a run grows with a product of config values: the planner's (vehicles x
+directions) cost arrays, the (vehicles x obstacles) pairs it scores, the obstacle map's
+(cells^2 x obstacles) peaks, the Rerun recorder's blocks of cost vectors and the metrics stage's
+read of the whole log. `estimate` adds them up, each term named after the key that drives it;
+`check_memory` refuses a run whose estimate exceeds the memory available (MemAvailable, or the
+cgroup's limit when lower), naming the largest term's key. The factors are measured peaks
+(README, "Bounds"), rounded up: the estimate errs high.
+
+`TROOP_FORCE=1` in the environment runs it anyway. It is an environment variable, not a config
+key: every config key is logged in run.mcap, and forcing changes nothing in what a run computes.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from troop.config.schema import Config, ContourPlannerConfig, CostSelection, Viewer
+from troop.errors import UserError
+
+FORCE = "TROOP_FORCE"  # =1: run even when the estimate exceeds the available memory
+
+BASE = 300 * 2**20  # the interpreter, numpy, scipy, Rerun and pandas, before any work
+PER_COST_VALUE = 64  # planner: the (m, N) terms, their sum and temporaries, float64
+PER_PAIR = 100  # planner: a (vehicle, obstacle) pair, its gap, its peak's affine form
+PER_VEHICLE = 2048  # state, KD-trees, layout slots, placement distances, poses in the log
+PER_MAP_PEAK = 128  # obstacle map: a (cell, obstacle) peak while the map is sampled
+PER_MAP_CELL = 64  # obstacle map: the grid, the field, its image
+PER_RECORDED_VEHICLE = 256 * 2**10  # Rerun: the entities and views of a cost vehicle
+PER_BUFFERED_VALUE = 32  # Rerun: a cost value held until its block is sent
+PER_LOGGED_VALUE = 64  # metrics: a logged cost value (4 terms) read back, float32 + decoding
+PER_LOGGED_POSE = 64  # metrics: a logged pose read back
+
+
+@dataclass(frozen=True)
+class Term:
+    what: str  # what it is, for the message
+    bytes: int
+    factors: tuple[tuple[str, int], ...]  # (config key, value) whose product it grows with
+
+    @property
+    def key(self) -> str:
+        """The key to lower: its largest factor."""
+        return max(self.factors, key=lambda factor: factor[1])[0]
+
+
+def n_vehicles(config: Config) -> int:
+    scenario = config.scenario
+    return scenario.layout.n_vehicles if scenario.layout.n_vehicles > 0 else len(scenario.starts)
+
+
+def cost_vehicles(config: Config, vehicles: int) -> int:
+    costs = config.record.costs
+    if costs.vehicles is CostSelection.all:
+        return vehicles
+    if costs.vehicles is CostSelection.first:
+        return min(costs.first, vehicles)
+    return len(set(costs.listed))
+
+
+def estimate(config: Config) -> list[Term]:
+    """The run's large allocations, largest first (a non-contour planner: its vehicles only)."""
+    scenario, record = config.scenario, config.record
+    m = n_vehicles(config)
+    n = scenario.obstacles.count + len(scenario.obstacles.fixed)
+    directions = (
+        config.planner.n_directions if isinstance(config.planner, ContourPlannerConfig) else 1
+    )
+    c = cost_vehicles(config, m)
+    vehicles = (
+        "scenario.layout.n_vehicles" if scenario.layout.n_vehicles else "scenario.starts",
+        m,
+    )
+    sampled = ("planner.n_directions", directions)
+    obstacles = ("scenario.obstacles.count", n)
+    recorded = ("record.costs.vehicles", c)
+    cells = record.map_cells**2
+    terms = [
+        Term(
+            f"{m} vehicles x {directions} directions",
+            m * directions * PER_COST_VALUE,
+            (vehicles, sampled),
+        ),
+        Term(f"{m} vehicles", m * PER_VEHICLE, (vehicles,)),
+        Term(f"{m} vehicles x {n} obstacles", m * n * PER_PAIR, (vehicles, obstacles)),
+        Term(
+            f"a {record.map_cells}^2 map of {n} obstacles",
+            cells * (max(n, 1) * PER_MAP_PEAK + PER_MAP_CELL),
+            (("record.map_cells", cells), obstacles),
+        ),
+    ]
+    values = c * directions * 4  # goal, obstacle, neighbour, composite
+    if record.rrd or record.viewer is not Viewer.none:
+        block = min(record.block_steps, scenario.max_steps)
+        terms.append(
+            Term(
+                f"Rerun: {c} cost vehicles x {directions} directions, blocks of {block} steps",
+                c * PER_RECORDED_VEHICLE + block * values * PER_BUFFERED_VALUE,
+                (recorded, sampled, ("record.block_steps", block)),
+            )
+        )
+    if record.mcap and record.metrics:
+        steps = ("scenario.max_steps", scenario.max_steps)
+        terms += [
+            Term(
+                f"metrics: {c} cost vehicles x {directions} directions x {steps[1]} steps",
+                steps[1] * values * PER_LOGGED_VALUE,
+                (steps, recorded, sampled),
+            ),
+            Term(
+                f"metrics: {m} poses x {steps[1]} steps",
+                steps[1] * m * PER_LOGGED_POSE,
+                (steps, vehicles),
+            ),
+        ]
+    return sorted(terms, key=lambda term: term.bytes, reverse=True)
+
+
+def available_memory() -> int | None:
+    """Bytes this process may still allocate: MemAvailable, or the cgroup's room when lower;
+    None when neither can be read."""
+    found = [room for room in (meminfo_available(), cgroup_room()) if room is not None]
+    if not found:
+        try:
+            return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (ValueError, OSError):
+            return None
+    return min(found)
+
+
+def meminfo_available() -> int | None:
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def cgroup_room() -> int | None:
+    """A cgroup v2 memory limit less the usage, if this process has one."""
+    folder = Path("/sys/fs/cgroup")
+    try:
+        limit = (folder / "memory.max").read_text().strip()
+        if limit == "max":
+            return None
+        return int(limit) - int((folder / "memory.current").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def size(count: float) -> str:
+    for unit in ("B", "KB", "MB", "GB", "TB", "PB"):
+        if count < 1024 or unit == "PB":
+            return f"{count:.0f} {unit}" if unit == "B" else f"{count:.1f} {unit}"
+        count /= 1024
+    raise AssertionError("unreachable")
+
+
+def check_memory(config: Config, available: int | None = None) -> None:
+    """Refuse a run whose estimate exceeds the available memory (unless TROOP_FORCE=1)."""
+    if os.environ.get(FORCE) == "1":
+        return
+    room = available_memory() if available is None else available
+    if room is None:
+        return
+    terms = estimate(config)
+    total = BASE + sum(term.bytes for term in terms)
+    if total <= room:
+        return
+    largest = terms[0]
+    raise UserError(
+        f"{largest.key}: this run needs about {size(total)} of memory "
+        f"({largest.what}: {size(largest.bytes)}), {size(room)} is available; "
+        f"lower {largest.key}, or set {FORCE}=1 in the environment to run it anyway"
+    )
