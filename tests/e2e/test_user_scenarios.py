@@ -43,7 +43,22 @@ def test_own_scenario_with_a_typo_names_the_key(cli: Cli) -> None:
     (cli.cwd / "myconf" / "scenario").mkdir(parents=True)
     (cli.cwd / "myconf" / "scenario" / "typo.yaml").write_text("name: typo\nn_agent: 3\n")
     result = cli("--config-dir", str(cli.cwd / "myconf"), "scenario=typo")
-    assert result.returncode != 0
+    assert result.returncode == 2, output(result)
     assert "Traceback" not in output(result)
-    assert "n_agent" in result.stderr
-    assert not (cli.run_dir / "run.mcap").exists()
+    assert result.stderr.startswith("troop: error: scenario.n_agent: unknown key")
+    assert result.stderr.count("\n") == 1, result.stderr
+    assert not cli.run_dir.exists()
+
+
+def test_a_user_scenario_with_a_shipped_name_wins(cli: Cli) -> None:
+    """`--config-dir DIR` comes before the shipped configs: DIR/scenario/two_groups.yaml is the
+    one `scenario=two_groups` reads (it used to be ignored silently for the shipped file)."""
+    shipped = (PROJECT / "conf" / "scenario" / "two_groups.yaml").read_text()
+    (cli.cwd / "myconf" / "scenario").mkdir(parents=True)
+    (cli.cwd / "myconf" / "scenario" / "two_groups.yaml").write_text(shipped + "max_steps: 7\n")
+    result = cli("--config-dir", str(cli.cwd / "myconf"), "scenario=two_groups")
+    assert_ok(result)
+    log = read_log(cli.run_dir / "run.mcap")
+    assert log.config["scenario"]["name"] == "two_groups"
+    assert log.config["scenario"]["max_steps"] == 7
+    assert log.status["steps"] == 7

@@ -19,7 +19,8 @@ from troop.config.schema import (
     ObstacleSpec,
     ScenarioConfig,
 )
-from troop.core.scenario import build_scenario
+from troop.core.planners.base import Contour
+from troop.core.scenario import build_scenario, check_contour
 from troop.core.state import Scenario
 from troop.errors import ScenarioError
 
@@ -170,3 +171,38 @@ def test_swarm_layout_builds_and_runs(compose_config: Callable[..., Config]) -> 
     assert np.all(ws.contains(positions))
     moved = np.linalg.norm(positions[-1] - positions[0], axis=1)
     assert np.all(moved > 0.0)
+
+
+def test_placement_gives_up_when_its_time_is_up(
+    compose_config: Callable[..., Config], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An impossible count with a huge max_tries used to hang: placement stops after
+    PLACEMENT_SECONDS whatever max_tries says, and says what to change."""
+    monkeypatch.setattr("troop.core.scenario.PLACEMENT_SECONDS", 0.2)
+    config = compose_config(
+        "scenario.obstacles.count=60",
+        "scenario.obstacles.gap=5",
+        "scenario.obstacles.max_tries=1000000000",
+    )
+    with pytest.raises(ScenarioError, match=r"of 60 random obstacles in \d+ tries \(time is up\)"):
+        build_scenario(config.scenario, 0)
+
+
+def test_steps_and_contour_stay_below_the_workspace_size(
+    compose_config: Callable[..., Config],
+) -> None:
+    config = compose_config("scenario.step_range=[0.1,31]")
+    with pytest.raises(ScenarioError, match=r"^scenario\.step_range: .* longest side 30"):
+        build_scenario(config.scenario, 0)
+    scenario = build_scenario(compose_config().scenario, 0)
+    check_contour(scenario, Contour(np.zeros(3), 30.0))  # the longest side itself is allowed
+    with pytest.raises(ScenarioError, match=r"^planner\.contour_radius: .* side 30, got 31"):
+        check_contour(scenario, Contour(np.zeros(3), 31.0))
+
+
+def test_a_generated_workspace_stays_within_the_coordinate_bound(
+    compose_config: Callable[..., Config],
+) -> None:
+    config = compose_config("scenario=swarm", "scenario.layout.spacing=1000000")
+    with pytest.raises(ScenarioError, match=r"^scenario\.layout: .* beyond .* \+-1e\+06"):
+        build_scenario(config.scenario, 0)

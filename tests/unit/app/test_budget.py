@@ -1,0 +1,69 @@
+"""troop.app.budget: the memory a run needs, estimated from its config before any allocation;
+a refusal names the key to lower and the way to force it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import pytest
+
+from troop.app.budget import BASE, FORCE, available_memory, check_memory, estimate
+from troop.config.schema import Config
+from troop.errors import UserError
+
+GB = 2**30
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [(), ("scenario=passino",), ("scenario=swarm",), ("record.costs.vehicles=all",)],
+)
+def test_the_shipped_scenarios_fit_in_two_gigabytes(
+    compose_config: Callable[..., Config], overrides: tuple[str, ...]
+) -> None:
+    check_memory(compose_config(*overrides), available=2 * GB)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        (("planner.n_directions=1000000000",), "planner.n_directions"),
+        (("scenario=swarm", "scenario.layout.n_vehicles=100000000"), "scenario.layout.n_vehicles"),
+        (("record.map_cells=4000",), "record.map_cells"),
+        (("scenario.obstacles.count=100000",), "scenario.obstacles.count"),
+        (("scenario.max_steps=100000000",), "scenario.max_steps"),
+        (
+            ("scenario=swarm", "record.costs.vehicles=all", "scenario.layout.n_vehicles=200000"),
+            "record.costs.vehicles",
+        ),
+    ],
+)
+def test_the_largest_term_names_the_key_to_lower(
+    compose_config: Callable[..., Config], overrides: tuple[str, ...], key: str
+) -> None:
+    config = compose_config(*overrides)
+    assert estimate(config)[0].key == key
+    with pytest.raises(UserError, match=rf"^{key}: this run needs about .* {FORCE}=1"):
+        check_memory(config, available=4 * GB)
+
+
+def test_the_estimate_errs_high_on_a_measured_run(compose_config: Callable[..., Config]) -> None:
+    """Measured peak RSS (README, Bounds): two_groups with 800000 directions and 5 steps peaked
+    at 1.4 GB; a 2000 x 2000 map at 4.1 GB."""
+    directions = compose_config("planner.n_directions=800000", "scenario.max_steps=5")
+    assert BASE + sum(t.bytes for t in estimate(directions)) > 1.4 * GB
+    big_map = compose_config("record.map_cells=2000", "scenario.max_steps=5")
+    assert BASE + sum(t.bytes for t in estimate(big_map)) > 4.1 * GB
+
+
+def test_force_runs_it_anyway(
+    compose_config: Callable[..., Config], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    config = compose_config("planner.n_directions=1000000000")
+    monkeypatch.setenv(FORCE, "1")
+    check_memory(config, available=GB)  # no refusal
+
+
+def test_available_memory_is_read() -> None:
+    room = available_memory()
+    assert room is not None and room > 0
