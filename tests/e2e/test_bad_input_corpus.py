@@ -187,6 +187,12 @@ CORPUS = [
         "scenario.obstacles.count",
         "memory",
     ),
+    # refused inside the run, once Hydra made its folder: that folder is removed again
+    bad(
+        "viewer-unreachable",
+        ("record.viewer=connect", "record.viewer_url=rerun+http://127.0.0.1:1/proxy"),
+        "record.viewer_url",
+    ),
     # the run folder
     bad("run-dir-file", "hydra.run.dir={file}", "hydra.run.dir", "is a file"),
     bad("run-dir-in-file", "hydra.run.dir={file}/run", "hydra.run.dir", "a file"),

@@ -18,7 +18,7 @@ from omegaconf import DictConfig
 
 from troop.app import signals
 from troop.app.configs import config_path, user_configs_first
-from troop.app.preflight import check_arguments, one_line
+from troop.app.preflight import check_arguments, discard_refused, one_line
 from troop.app.sweep import SweepCallbacks, finish_sweep
 from troop.errors import UserError
 from troop.log_contract import LOG_FILE
@@ -42,6 +42,8 @@ def main(cfg: DictConfig) -> None:
         else:
             run(cfg, out_dir)
     except UserError as error:
+        if HydraConfig.get().mode is not RunMode.MULTIRUN:
+            discard_refused(out_dir)  # leave no run folder behind
         fail(str(error))
     except KeyboardInterrupt:
         log = out_dir / LOG_FILE

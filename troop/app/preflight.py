@@ -15,6 +15,7 @@ from __future__ import annotations
 import copy
 import os
 import re
+import shutil
 import sys
 from pathlib import Path
 from typing import Any, NoReturn
@@ -37,13 +38,20 @@ from troop.app.budget import check_memory
 from troop.app.configs import load_config
 from troop.errors import UserError
 
+HYDRA_FILES = {".hydra", "run.log"}  # what Hydra writes into a run folder before troop runs
+
 
 class RunChecks(Callback):
     """Check a single run completely before Hydra writes anything."""
 
+    new_folder: Path | None = None  # the first folder of the run's path that Hydra will make
+
     def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        folder = Path(str(config.hydra.run.dir)).absolute()
+        missing = [path for path in (folder, *folder.parents) if not path.exists()]
+        RunChecks.new_folder = missing[-1] if missing else None
         try:
-            check_folder(Path(str(config.hydra.run.dir)), "hydra.run.dir")
+            check_folder(folder, "hydra.run.dir")
             task = task_config(config)
             check_memory(load_config(task))  # the config's rules first: numpy is not loaded yet
             from troop.app.session import prepare  # the scenario, the planner: numpy, scipy
@@ -54,6 +62,25 @@ class RunChecks(Callback):
             if message is None:
                 raise
             refuse(message)
+
+
+def discard_refused(out_dir: Path) -> None:
+    """A single run refused inside the task (a viewer that does not answer, say): remove the
+    folder Hydra made for it, if it made it and it holds only Hydra's files."""
+    made = RunChecks.new_folder
+    out_dir = out_dir.absolute()
+    if made is None or not (out_dir == made or made in out_dir.parents) or not out_dir.is_dir():
+        return
+    if not {path.name for path in out_dir.iterdir()} <= HYDRA_FILES:
+        return
+    shutil.rmtree(out_dir)
+    for path in out_dir.parents:  # the empty folders above it, up to the first one made
+        if made not in (path, *path.parents):
+            break
+        try:
+            path.rmdir()
+        except OSError:
+            break
 
 
 def refuse(message: str) -> NoReturn:
