@@ -9,6 +9,7 @@ then reads its own case's outcome. On 2 cores the whole corpus takes well under 
 from __future__ import annotations
 
 import os
+import subprocess
 import time
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -225,14 +226,17 @@ def run_case(shared: Path, case: Bad) -> Outcome:
         args = [arg.replace(f"{{{name}}}", str(place)) for arg in args]
     chosen = any(arg.startswith("hydra.run.dir=") for arg in args)
     started = time.monotonic()
-    result = troop(
-        cwd,
-        *args,
-        "scenario.max_steps=5" if case.id.startswith("memory") else "record.rrd=true",
-        run_dir=None if chosen else cwd / "run",
-        sweep_dir=cwd / "sweep",
-        timeout=PER_CASE_SECONDS * 2,
-    )
+    try:
+        result = troop(
+            cwd,
+            *args,
+            "scenario.max_steps=5" if case.id.startswith("memory") else "record.rrd=true",
+            run_dir=None if chosen else cwd / "run",
+            sweep_dir=cwd / "sweep",
+            timeout=PER_CASE_SECONDS * 2,
+        )
+    except subprocess.TimeoutExpired:  # a hang: this case fails, the others still run
+        result = Result(args, returncode=-1, stdout="", stderr="timed out")
     seconds = time.monotonic() - started
     written = {str(p.relative_to(cwd)) for p in cwd.rglob("*") if not p.is_dir()}
     return Outcome(result, seconds, written)
