@@ -47,6 +47,8 @@ hydra:
     dir: outputs/multirun/${troop.sweep_name:}
     subdir: ${troop.job_dirname:${hydra.job.override_dirname}}  # one folder inside the sweep's
   callbacks:
+    checks:  # a single run is checked before Hydra makes its folder
+      _target_: troop.app.preflight.RunChecks
     sweep:
       _target_: troop.app.sweep.SweepCallbacks
   job_logging:

@@ -6,6 +6,7 @@ python -m troop.run -m seed='range(0,50)' planner.n_directions=36,72
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import NoReturn
@@ -16,9 +17,8 @@ from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from troop.app import signals
-from troop.app.configs import config_path
-from troop.app.jobs import run_job
-from troop.app.session import run
+from troop.app.configs import config_path, user_configs_first
+from troop.app.preflight import check_arguments, discard_refused, one_line
 from troop.app.sweep import SweepCallbacks, finish_sweep
 from troop.errors import UserError
 from troop.log_contract import COMPLETE, DONE_FILE, LOG_FILE
@@ -32,6 +32,9 @@ def fail(message: str, code: int = 2) -> NoReturn:
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="config")
 def main(cfg: DictConfig) -> None:
+    from troop.app.jobs import run_job  # numpy, scipy: only once the config is composed
+    from troop.app.session import run
+
     signals.started()  # the loop finishes run.mcap on a signal from here on
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     sweep = HydraConfig.get().mode is RunMode.MULTIRUN
@@ -41,6 +44,8 @@ def main(cfg: DictConfig) -> None:
         else:
             run(cfg, out_dir)
     except UserError as error:
+        if HydraConfig.get().mode is not RunMode.MULTIRUN:
+            discard_refused(out_dir)  # leave no run folder behind
         fail(str(error))
     except KeyboardInterrupt as error:  # SIGINT, SIGTERM or SIGHUP (signals.Interrupted)
         with signals.ignored():  # the same signal again (from a terminal and a sweep) waits
@@ -69,8 +74,16 @@ def report_interrupt(error: KeyboardInterrupt, out_dir: Path) -> None:
 
 
 def entry() -> None:
-    """The command: Hydra's app, and the aggregate of a sweep however it ended."""
+    """The command: Hydra's app, and the aggregate of a sweep however it ended.
+
+    Hydra's own errors (composition, overrides, search path) reach here as exceptions
+    (HYDRA_FULL_ERROR, unless the user set it) and leave as one `troop: error:` line, status 2.
+    """
+    debugging = "HYDRA_FULL_ERROR" in os.environ  # the user's: Hydra's full tracebacks
+    os.environ["HYDRA_FULL_ERROR"] = "1"
+    user_configs_first()
     try:
+        check_arguments(sys.argv[1:])
         main()
     except KeyboardInterrupt as error:  # outside a run: between a sweep's jobs, or after the run
         code = signals.exit_status(error)
@@ -84,6 +97,15 @@ def entry() -> None:
             f"sweep interrupted{signals.named(error)}; run the same command again to finish it",
             code,
         )
+    except Exception as error:
+        message = None if debugging and not isinstance(error, UserError) else one_line(error)
+        if message is None:
+            finish(failures_exit=False)
+            raise
+        if SweepCallbacks.sweep_dir and not any(SweepCallbacks.sweep_dir.glob("*/.hydra")):
+            SweepCallbacks.sweep_dir = None  # refused before any job ran: nothing to aggregate
+        finish(failures_exit=False)
+        fail(message)
     except BaseException:
         finish(failures_exit=False)
         raise
