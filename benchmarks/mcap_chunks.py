@@ -13,6 +13,7 @@ two chunks, for the cost vectors of the first 8 vehicles (the default) and of no
 from __future__ import annotations
 
 import argparse
+import itertools
 import statistics
 import subprocess
 import sys
@@ -59,7 +60,7 @@ def measure(m: int, steps: int, costs: str, folder: Path) -> tuple[float, float,
         for c in chunks[:-1]  # the last one is written when the run ends
     ]
     times = [t for t in written if t is not None]
-    gaps = [b - a for a, b in zip(times, times[1:], strict=False)] or [float("nan")]
+    gaps = [b - a for a, b in itertools.pairwise(times)] or [float("nan")]
     inner = spans[1:-1] or spans  # the first holds the map, the last is cut by the end
     return statistics.median(inner), statistics.median(gaps), len(spans)
 
@@ -70,7 +71,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--costs", nargs="+", default=list(COSTS), choices=list(COSTS))
     args = parser.parse_args()
-    print(f"{'vehicles':>8} {'costs':>6} {'steps':>6} {'chunks':>6} {'steps/chunk':>12} {'s/chunk':>8}")
+    head = f"{'vehicles':>8} {'costs':>6} {'steps':>6} {'chunks':>6}"
+    print(f"{head} {'steps/chunk':>12} {'s/chunk':>8}")
     for costs in args.costs:
         for m in args.sizes:
             with tempfile.TemporaryDirectory() as tmp:

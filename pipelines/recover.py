@@ -27,8 +27,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from pipelines.read import LogError, Salvage, each_run, finished, read_run, salvage
 from troop.log_contract import INCOMPLETE, LOG_FILE, POSES, STATUS
-
-RECOVERED = "run.recovered.mcap"
+from troop.log_contract import RECOVERED_FILE as RECOVERED
 
 
 def log_path(path: Path) -> Path:

@@ -15,6 +15,7 @@ METRICS_FILE = "metrics.json"  # run-level metrics (pipelines.metrics)
 VEHICLES_TABLE = "vehicles"  # per-vehicle metrics: vehicles.parquet and vehicles.csv
 DONE_FILE = "run.json"  # written last: the config's digest and the outputs it wrote
 FAILED_FILE = "failed.json"  # a sweep job that failed: {"error": reason}
+RECOVERED_FILE = "run.recovered.mcap"  # pipelines.recover: what survives of a run.mcap cut short
 RUN_OUTPUTS = (  # what a run writes besides run.json (which lists those it wrote)
     LOG_FILE,
     RECORDING_FILE,
