@@ -5,6 +5,7 @@ one line and writes nothing; a signal after the run ended says so, never "sweep"
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import time
@@ -12,8 +13,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from support.cli import Cli, Process, interrupt, output, rerun
-from support.mcap_log import read_log
+from support.cli import Cli, Process, interrupt, output, rerun, start_in_a_terminal
+from support.mcap_log import chunks_on_disk, read_log
 
 LONG = ("scenario=swarm", "scenario.layout.n_vehicles=200", "scenario.max_steps=100000")
 STARTING = "interrupted before the run started"
@@ -166,3 +167,30 @@ def test_ctrl_c_after_a_single_run_ended_never_says_sweep(cli: Cli) -> None:
     assert "interrupted after the run ended; its folder is complete" in result.stderr
     assert (cli.run_dir / "run.json").exists()
     assert read_log(cli.run_dir / "run.mcap").status["status"] == "complete"
+
+
+# --- the terminal goes away --------------------------------------------------------------------
+
+
+def test_a_terminal_that_hangs_up_finishes_the_run(cli: Cli) -> None:
+    """The run's terminal closes mid-run (SIGHUP, then every write to it fails): the log is
+    finished and marked incomplete, and the status is still 129."""
+    mcap = cli.run_dir / "run.mcap"
+    pid, terminal = start_in_a_terminal(cli.cwd, *LONG, run_dir=cli.run_dir)
+    try:
+        deadline = time.monotonic() + 60
+        while chunks_on_disk(mcap) == 0:
+            assert time.monotonic() < deadline, "run.mcap held no chunk within 60 s"
+            with contextlib.suppress(OSError):
+                os.read(terminal, 65536)  # what the run shows on its terminal
+            time.sleep(0.05)
+    except BaseException:
+        os.kill(pid, signal.SIGKILL)
+        raise
+    finally:
+        os.close(terminal)  # hang up
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 129
+    log = read_log(mcap)
+    assert log.summary is not None
+    assert log.status["status"] == "incomplete" and log.status["reason"] == "SIGHUP"

@@ -9,6 +9,7 @@ that every run and sweep it starts writes only below it.
 from __future__ import annotations
 
 import os
+import pty
 import shutil
 import signal
 import subprocess
@@ -82,6 +83,21 @@ def start(
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def start_in_a_terminal(cwd: Path, *args: str, run_dir: Path | None = None) -> tuple[int, int]:
+    """Start the CLI on a pseudo-terminal of its own, as the leader of its session: (its pid,
+    the terminal's other end). Closing that end hangs the terminal up: the command gets SIGHUP,
+    and its writes to the terminal fail from then on."""
+    argv = command(*args, run_dir=run_dir)
+    pid, terminal = pty.fork()
+    if pid == 0:  # the child: become the command (never go on as the test process)
+        try:
+            os.chdir(cwd)
+            os.execve(argv[0], argv, clean_env())
+        finally:
+            os._exit(127)
+    return pid, terminal
 
 
 def interrupt(

@@ -7,6 +7,7 @@ python -m troop.run -m seed='range(0,50)' planner.n_directions=36,72
 from __future__ import annotations
 
 import sys
+from contextlib import suppress
 from pathlib import Path
 from typing import NoReturn
 
@@ -26,8 +27,14 @@ from troop.record.mcap.recorder import logged_status
 
 
 def fail(message: str, code: int = 2) -> NoReturn:
-    print(f"troop: error: {message}", file=sys.stderr)
+    say(f"troop: error: {message}")
     sys.exit(code)
+
+
+def say(line: str) -> None:
+    """A line on stderr, unless it has gone (the terminal closed: SIGHUP)."""
+    with suppress(OSError):
+        print(line, file=sys.stderr, flush=True)
 
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="config")
@@ -65,7 +72,7 @@ def report_interrupt(error: KeyboardInterrupt, out_dir: Path) -> None:
         message = f"interrupted{signal}; {log} is finished and marked incomplete"
     if signals.in_worker():
         signals.end_worker(f"troop: error: {message}", signals.exit_status(error))
-    print(f"troop: error: {message}", file=sys.stderr, flush=True)
+    say(f"troop: error: {message}")
 
 
 def entry() -> None:

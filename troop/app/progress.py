@@ -20,7 +20,8 @@ class ProgressLine:
     path: Path | None = None
 
     def __init__(self, stream: TextIO = sys.stderr, interval: float = 0.2) -> None:
-        self.stream, self.interval = stream, interval
+        self.stream: TextIO | None = stream
+        self.interval = interval
         self.shown = 0.0
         self.max_steps = 0
 
@@ -32,12 +33,18 @@ class ProgressLine:
         if now - self.shown >= self.interval:
             self.shown = now
             arrived = int(step.arrived.sum())
-            self.stream.write(
-                f"\rstep {step.step}/{self.max_steps}, {arrived}/{len(step.arrived)} arrived"
-            )
-            self.stream.flush()
+            self.show(f"\rstep {step.step}/{self.max_steps}, {arrived}/{len(step.arrived)} arrived")
 
     def close(self, outcome: RunOutcome) -> None:
         if self.shown:
-            self.stream.write("\r\033[K")  # clear the line: the summary follows
+            self.show("\r\033[K")  # clear the line: the summary follows
+
+    def show(self, text: str) -> None:
+        """Write to the terminal; once it has gone (SIGHUP: its writes fail), stay quiet."""
+        if self.stream is None:
+            return
+        try:
+            self.stream.write(text)
             self.stream.flush()
+        except OSError:
+            self.stream = None
