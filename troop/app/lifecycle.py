@@ -39,7 +39,7 @@ def record_run(
     with ExitStack() as last, ExitStack() as first:
         try:
             if every:
-                with interrupts_held():  # a Ctrl-C now arrives once all are open: it closes them
+                with interrupts_held():  # a signal now arrives once all are open: it closes them
                     shared = header()
                     for recorder in every:
                         recorder.start(shared)

@@ -131,7 +131,7 @@ class SweepCallbacks(Callback):
         jobs = count_jobs(overrides)
         write_json(folder / SWEEP, {"argv": sys.argv, "overrides": overrides, "jobs": jobs})
         SweepCallbacks.sweep_dir = folder
-        signals.started()  # Ctrl-C ends the sweep cleanly
+        signals.started()  # a signal ends the sweep cleanly (and reaches joblib's workers)
         print(f"sweep {folder}: {jobs} jobs", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
