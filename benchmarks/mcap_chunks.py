@@ -71,10 +71,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--costs", nargs="+", default=list(COSTS), choices=list(COSTS))
     args = parser.parse_args()
-    print(
-        f"{'vehicles':>8} {'costs':>6} {'steps':>6} {'chunks':>6} "
-        f"{'steps/chunk':>12} {'s/chunk':>8}"
-    )
+    head = f"{'vehicles':>8} {'costs':>6} {'steps':>6} {'chunks':>6}"
+    print(f"{head} {'steps/chunk':>12} {'s/chunk':>8}")
     for costs in args.costs:
         for m in args.sizes:
             with tempfile.TemporaryDirectory() as tmp:

@@ -260,7 +260,7 @@ class SweepCallbacks(Callback):
         local_ray_on_loopback(config)
         SweepCallbacks.sweep_dir = folder
         SweepCallbacks.started_ns = time.time_ns()
-        signals.started()  # Ctrl-C ends the sweep cleanly
+        signals.started()  # a signal ends the sweep cleanly (and reaches joblib's workers)
         print(f"sweep {folder}: {jobs} jobs", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
