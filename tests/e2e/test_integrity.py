@@ -87,7 +87,7 @@ def test_resume_redoes_a_job_whose_outputs_are_not_what_its_run_wrote(cli: Cli) 
 
     again = cli.sweep(*grid)
     assert_ok(again)
-    assert "4 of 4 runs complete" in again.stdout
+    assert "4 of 4 complete, 0 failed, 0 incomplete, 0 not started" in again.stdout
     for seed, job in sorted(jobs.items()):
         assert "redoing an incomplete run" in (job / "run.log").read_text(), seed
         assert (job / "run.mcap").read_bytes() == logs[seed]  # redone: the same bytes again

@@ -73,7 +73,8 @@ def test_sweep_folders_are_named_by_their_overrides(cli: Cli) -> None:
     )
     assert again.returncode == 0, output(again)
     assert (
-        f"sweep {first.relative_to(cli.cwd)}: 2 of 2 runs complete "
+        f"sweep {first.relative_to(cli.cwd)}: 2 of 2 complete, 0 failed, 0 incomplete, "
+        "0 not started "
         "(2 skipped: already complete from an earlier run with the same config); "
     ) in again.stdout
     assert sorted(multirun.iterdir()) == folders
@@ -111,7 +112,10 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(cli: Cli) ->
         assert (folder / name / "run.mcap").stat().st_mtime_ns == stamps[name]
         assert "skipped: complete" in (folder / name / "run.log").read_text()
     assert (runs_table(folder)["status"] == "complete").all()
-    assert f"6 of 6 runs complete ({len(finished)} skipped: already complete " in result.stdout
+    assert (
+        f"6 of 6 complete, 0 failed, 0 incomplete, 0 not started ({len(finished)} skipped: "
+        "already complete "
+    ) in result.stdout
 
 
 def test_a_stale_failure_is_cleared_when_the_run_is_complete(cli: Cli) -> None:
