@@ -20,7 +20,7 @@ import pytest
 from support.cli import Result, output, troop
 
 PER_CASE_SECONDS = 30  # a hang (say, obstacle placement without end) fails here, not in CI's
-CORPUS_SECONDS = 150  # the whole corpus, in parallel (about 30 s on 2 idle cores)
+CORPUS_SECONDS = 300  # the whole corpus in parallel: about 75 s of CPU, 40 s on 2 idle cores
 
 
 @dataclass(frozen=True)

@@ -30,8 +30,8 @@ PER_VEHICLE = 2048  # state, KD-trees, layout slots, placement distances, poses 
 PER_MAP_PEAK = 128  # obstacle map: a (cell, obstacle) peak while the map is sampled
 PER_MAP_CELL = 64  # obstacle map: the grid, the field, its image
 PER_RECORDED_VEHICLE = 256 * 2**10  # Rerun: the entities and views of a cost vehicle
-PER_BUFFERED_VALUE = 32  # Rerun: a cost value held until its block is sent
-PER_LOGGED_VALUE = 64  # metrics: a logged cost value (4 terms) read back, float32 + decoding
+PER_BUFFERED_VALUE = 8  # Rerun: a cost value held until its block is sent (float32, copied)
+PER_LOGGED_VALUE = 16  # metrics: a logged cost value read back (float32, decoded)
 PER_LOGGED_POSE = 64  # metrics: a logged pose read back
 
 
