@@ -240,9 +240,10 @@ def salvage(path: Path) -> Salvage:
                 f"a cut or corrupt record after chunk {found.chunks} ({type(error).__name__})"
             )
     if not any(record.name == WORLD for record in found.metadata):
+        kind = "corrupt" if finished(path) else "truncated (no footer)"
         raise LogError(
-            f"{path}: truncated (no footer) and nothing of a troop run survives "
-            f"(no {WORLD} metadata): the run was killed or the file was cut"
+            f"{path}: {kind} and nothing of a troop run survives (no {WORLD} metadata before "
+            "the first cut or corrupt record)"
         )
     return found
 

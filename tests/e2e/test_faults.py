@@ -168,7 +168,7 @@ def test_bad_files_give_one_line_each_never_a_traceback(
             continue
         assert len(said) == 1, (kind, result.stderr)
         assert said[0].startswith(f"pipelines.{stage}: error: "), said[0]
-        assert EXPECTED[kind] in said[0], (kind, said[0])
+        assert EXPECTED[kind] in said[0].replace(str(path), "FILE"), (kind, said[0])
 
 
 def test_a_log_finished_before_its_first_pose_is_reported_incomplete(cli: Cli) -> None:

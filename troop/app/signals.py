@@ -153,10 +153,10 @@ def end_worker(message: str, code: int) -> NoReturn:
     """A worker whose job was interrupted: say so and exit, its sweep is stopping."""
     for signum in HANDLED:
         signal.signal(signum, signal.SIG_IGN)
-    print(message, file=sys.stderr)
-    logging.shutdown()  # the job's run.log
     sys.stdout.flush()
     sys.stderr.flush()
+    os.write(sys.stderr.fileno(), f"{message}\n".encode())  # one write: workers share stderr
+    logging.shutdown()  # the job's run.log
     os._exit(code)
 
 
