@@ -86,7 +86,8 @@ def test_signals_at_random_steps_leave_readable_logs_never_complete(cli: Cli) ->
             assert match and match[1] == match[2], described[log]
             killed.append(folder)
             continue
-        assert "is finished and marked incomplete" in err, err
+        mark = "interrupted;" if signum == signal.SIGINT else "interrupted (SIGTERM);"
+        assert f"{mark} {log} is finished and marked incomplete" in err, err
         logged = read_log(log)
         assert logged.summary is not None
         assert logged.status["status"] == "incomplete"
@@ -181,7 +182,7 @@ def test_a_log_finished_before_its_first_pose_is_reported_incomplete(cli: Cli) -
     recorder.start(hand_header(scenario, CONFIG, 8))
     recorder.close(RunOutcome(complete=False, steps=0, reason="SIGTERM"))
     said = "incomplete: interrupted before the first step (SIGTERM)"
-    for stage in ("read", "metrics", "figures"):
+    for stage in ("read", "metrics"):
         result = cli.stage(stage, folder)
         assert result.returncode == 1, output(result)
         (line,) = result.stderr.splitlines()

@@ -32,8 +32,7 @@ FIFO_WAITS = ("wait_for_partner", "fifo_open")  # Linux's wchan while open() wai
         (signal.SIGINT, 0.0),
         (signal.SIGINT, 0.15),
         (signal.SIGINT, 0.3),
-        (signal.SIGTERM, 0.15),
-        (signal.SIGHUP, 0.15),
+        (signal.SIGTERM, 0.15),  # SIGHUP: test_a_terminal_that_hangs_up_finishes_the_run
     ],
 )
 def test_a_signal_finishes_the_mcap_marked_incomplete(
