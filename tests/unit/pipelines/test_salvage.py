@@ -4,6 +4,7 @@ valid file; a log finished before its first pose is incomplete, not "not a troop
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +42,21 @@ def test_a_chunk_holds_at_most_chunk_steps_steps(long_log: Path) -> None:
     chunks = read_log(long_log).summary.chunk_indexes
     steps = [round((c.message_end_time - c.message_start_time) / 0.1e9) + 1 for c in chunks]
     assert steps == [CHUNK_STEPS, CHUNK_STEPS, STEPS + 1 - 2 * CHUNK_STEPS]
+
+
+def test_each_chunk_is_on_the_disk_once_written(
+    long_log: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """fsync after every chunk (a power cut loses at most the chunk being filled) and at close."""
+    synced: list[int] = []
+    fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(os.fstat(fd).st_size), fsync(fd)))
+    scenario = hand_scenario(np.array([[0.0, 0.0]]), np.array([[19.0, 19.0]]), NO_OBSTACLES)
+    poses = np.linspace([0.0, 0.0], [9.0, 9.0], STEPS + 1)[:, None, :]
+    log = write_log(tmp_path / "synced", scenario, poses) / LOG_FILE
+    chunks = read_log(log).summary.chunk_indexes
+    ends = [c.chunk_start_offset + c.chunk_length + c.message_index_length for c in chunks]
+    assert synced == [ends[0], ends[1], log.stat().st_size]  # the third chunk: written at close
 
 
 def test_a_log_cut_in_its_third_chunk_is_salvaged_up_to_the_second(

@@ -7,6 +7,7 @@ step k is EPOCH_NS + k dt, so the same config and seed give the same bytes.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -115,12 +116,19 @@ class McapRecorder:
         thousands of steps, and a killed run loses the chunk it was filling. Counted from the
         bytes written alone, so the same run gives the same file."""
         if self.file.tell() != self.written:  # the writer has just written a full chunk
-            self.written, self.chunk_steps = self.file.tell(), 0
+            self.chunk_written()
             return
         self.chunk_steps += 1
         if self.chunk_steps >= CHUNK_STEPS:
             self.writer.flush()
-            self.written, self.chunk_steps = self.file.tell(), 0
+            self.chunk_written()
+
+    def chunk_written(self) -> None:
+        """Put the chunk just written on the disk (fsync): a killed run or a power cut loses
+        at most the chunk being filled."""
+        self.file.flush()
+        os.fsync(self.file.fileno())
+        self.written, self.chunk_steps = self.file.tell(), 0
 
     def close(self, outcome: RunOutcome) -> None:
         values = (COMPLETE if outcome.complete else INCOMPLETE, outcome.steps, outcome.reason)
@@ -130,6 +138,8 @@ class McapRecorder:
                 self.writer.add_metadata(STATUS, status)
             finally:
                 self.writer.finish()  # the summary and footer, whatever happened to the status
+                self.file.flush()
+                os.fsync(self.file.fileno())
         finally:
             self.file.close()
 
