@@ -16,9 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import uuid
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO
@@ -26,6 +24,7 @@ from typing import IO
 from mcap.writer import CompressionType, IndexType, Writer
 
 from pipelines.read import LogError, Salvage, each_run, finished, read_run, salvage
+from troop.atomic import write_atomically
 from troop.log_contract import INCOMPLETE, LOG_FILE, POSES, STATUS
 from troop.log_contract import RECOVERED_FILE as RECOVERED
 
@@ -111,34 +110,18 @@ def write_salvage(file: IO[bytes], found: Salvage, steps: int, reason: str) -> N
 
 
 def write_new(path: Path, write: Callable[[IO[bytes]], None]) -> None:
-    """Write `path` through a uniquely named temporary file beside it, synced, then linked into
-    place: it appears whole or not at all, and never replaces a file that is there."""
-    partial = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.part")
-    try:
-        with partial.open("xb") as file:
+    """Write `path` whole or not at all, never replacing a file that is there."""
+
+    def write_file(partial: Path) -> None:
+        with partial.open("wb") as file:
             write(file)
-            file.flush()
-            os.fsync(file.fileno())
-        link(partial, path)
+
+    try:
+        write_atomically(path, write_file, replace=False)
     except FileExistsError:
         raise LogError(f"{path} exists already; remove it or choose another --out") from None
     except OSError as error:
         raise LogError(f"{path}: cannot write it ({error.strerror or error})") from None
-    finally:
-        partial.unlink(missing_ok=True)
-
-
-def link(partial: Path, path: Path) -> None:
-    """Put `partial` in place as `path`, which must not exist: a hard link, or where the file
-    system has none, a rename after checking."""
-    try:
-        os.link(partial, path)  # fails if path exists: never an overwrite
-    except FileExistsError:
-        raise
-    except OSError:  # no hard links here (some network and FUSE file systems)
-        if path.exists():
-            raise FileExistsError(path) from None
-        os.rename(partial, path)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -49,10 +49,11 @@ def temporary_beside(path: Path) -> Path:
         return partial
 
 
-def write_atomically(path: Path, write: Callable[[Path], Any]) -> None:
+def write_atomically(path: Path, write: Callable[[Path], Any], replace: bool = True) -> None:
     """`write` a temporary file beside `path`, then move it into place in one step.
 
     `write` is handed the temporary file's path (created empty; it may open and overwrite it).
+    With replace=False an existing `path` is never replaced: FileExistsError, nothing changed.
     """
     partial = temporary_beside(path)
     try:
@@ -62,11 +63,26 @@ def write_atomically(path: Path, write: Callable[[Path], Any]) -> None:
             os.fsync(fd)
         finally:
             os.close(fd)
-        os.replace(partial, path)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
+        if replace:
+            os.replace(partial, path)
+        else:
+            put_new(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)  # gone already after a rename
     sync_folder(path.parent)
+
+
+def put_new(partial: Path, path: Path) -> None:
+    """Put `partial` in place as `path`, which must not exist: a hard link (which fails if
+    `path` exists), or where the file system has none, a rename after checking."""
+    try:
+        os.link(partial, path)
+    except FileExistsError:
+        raise
+    except OSError:  # no hard links here (some network and FUSE file systems)
+        if path.exists():
+            raise FileExistsError(path) from None
+        os.rename(partial, path)
 
 
 def sync_folder(folder: Path) -> None:

@@ -100,3 +100,19 @@ def test_file_digest_is_the_sha256_and_size_of_the_bytes(tmp_path: Path) -> None
     data = os.urandom(3 << 20) + b"tail"  # more than one read of 1 MiB
     (tmp_path / "f").write_bytes(data)
     assert file_digest(tmp_path / "f") == (hashlib.sha256(data).hexdigest(), len(data))
+
+
+def test_without_replace_an_existing_file_is_never_replaced(tmp_path: Path) -> None:
+    target = tmp_path / "run.recovered.mcap"
+    target.write_bytes(b"earlier")
+    with pytest.raises(FileExistsError):
+        write_atomically(target, lambda p: p.write_bytes(b"new"), replace=False)
+    assert target.read_bytes() == b"earlier"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]  # no .part left
+
+
+def test_without_replace_a_new_file_is_put_in_place_whole(tmp_path: Path) -> None:
+    target = tmp_path / "new.bin"
+    write_atomically(target, lambda p: p.write_bytes(b"x" * 1000), replace=False)
+    assert target.read_bytes() == b"x" * 1000
+    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
