@@ -20,6 +20,7 @@ from troop.core.loop import advance, initial_state, mark_arrivals
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
 from troop.core.seeding import stream
+from troop.core.sensing import exact
 
 N_DIRECTIONS = 72
 N_OBSTACLES = 8
@@ -42,7 +43,7 @@ def step_ms(m: int, steps: int) -> float:
     times = []
     for k in range(steps + 1):
         started = time.perf_counter()
-        plan = planner.plan(state.positions, state.predicted, scenario.targets, obstacles)
+        plan = planner.plan(state.positions, state.predicted, scenario.targets, exact(obstacles))
         state = advance(state, plan, scenario, planner.perturbation, rng)
         state = mark_arrivals(state, scenario, k + 1)
         times.append(time.perf_counter() - started)

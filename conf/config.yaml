@@ -3,6 +3,7 @@ defaults:
   - troop_schema
   - _self_          # first: the scenario values below are the base every scenario option changes
   - planner: paper
+  - sensing: full   # before the scenario: a scenario may set sensing (scenario=unknown)
   - scenario: two_groups
   - record: default
 
@@ -35,6 +36,8 @@ scenario:  # the values every scenario starts from; each scenario file lists wha
     region: null               # where random centres may fall; null: the workspace
     fixed: []                  # hand-placed obstacles {centre: [x, y], weight: c, width: v}
     max_tries: 20000           # placement draws before giving up with a clear error
+    motion: static             # static, constant_velocity or random_walk (reflected at the bounds)
+    speed_range: [0.0, 0.05]   # distance per step ~ U[lo, hi] (with motion other than static)
 
 hydra:
   job:

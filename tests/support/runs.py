@@ -15,7 +15,7 @@ from troop.app import configs
 from troop.app.lifecycle import record_run
 from troop.app.recorders import make_header
 from troop.config.schema import Config, PlannerConfig
-from troop.core.loop import RunTally, simulate
+from troop.core.loop import RunTally, run_steps, simulate
 from troop.core.planners import make_planner
 from troop.core.planners.base import CostTerms
 from troop.core.scenario import Scenario, build_scenario
@@ -122,7 +122,7 @@ def record(
         log = McapRecorder(folder / LOG_FILE)
     if folder is not None:
         folder.mkdir(parents=True, exist_ok=True)
-    steps = simulate(scenario, planner, stream(config.seed, "perturbation"))
+    steps = run_steps(config, scenario, planner)
     tally, outcome = record_run(steps, lambda: header, recorders, log)
     return Run(config, scenario, header, kept, tally, outcome, folder)
 

@@ -29,7 +29,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from troop.config.rules import validate
-from troop.config.schema import Config
+from troop.config.schema import Config, without_options_off
 from troop.core.planners import PLANNERS
 from troop.errors import UserError
 
@@ -117,10 +117,11 @@ def unbuilt(error: OmegaConfBaseException) -> str:
 
 
 def resolved_config(cfg: DictConfig) -> dict[str, Any]:
-    """The composed config as plain JSON-able values (enums as their names): what is logged."""
+    """The composed config as plain JSON-able values (enums as their names): what is logged
+    and digested (options that are off left out: `without_options_off`)."""
     resolved = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
     assert isinstance(resolved, dict)
-    return {str(key): value for key, value in resolved.items()}
+    return without_options_off({str(key): value for key, value in resolved.items()})
 
 
 def digest(resolved: dict[str, Any]) -> str:

@@ -35,11 +35,10 @@ from troop.app.report import describe, write_timing
 from troop.atomic import write_json
 from troop.config.rules import check_vehicle_indices
 from troop.config.schema import Config
-from troop.core.loop import RunTally, simulate
+from troop.core.loop import RunTally, run_steps
 from troop.core.planners import make_planner
 from troop.core.planners.base import Planner
 from troop.core.scenario import Scenario, build_scenario, check_contour
-from troop.core.seeding import stream
 from troop.log_contract import (
     DONE_CONFIG,
     DONE_FILE,
@@ -102,7 +101,7 @@ def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
         recorders = rerun_recorder(record, out_dir)
         if not quiet and sys.stderr.isatty():
             recorders.append(ProgressLine())
-        steps = simulate(scenario, planner, stream(config.seed, "perturbation"))
+        steps = run_steps(config, scenario, planner)
         tally, outcome = record_run(
             steps,
             partial(make_header, config, scenario, planner, resolved, rid),

@@ -49,6 +49,18 @@ class PerturbationSide(Enum):
     symmetric = "symmetric"  # dl = f*lambda*(2U-1), dtheta = 2*pi*(2U-1) (Passino)
 
 
+class ObstacleMotion(Enum):
+    static = "static"  # obstacles never move (the paper)
+    constant_velocity = "constant_velocity"  # a speed ~ U[speed_range] and heading each, kept
+    random_walk = "random_walk"  # every step a new heading and a speed ~ U[speed_range]
+
+
+class SensingMemory(Enum):
+    none = "none"  # plan with the obstacles in range now (eq. 13's M_l alone)
+    own = "own"  # everything this vehicle has sensed so far
+    shared = "shared"  # everything any vehicle has sensed so far (the paper's common map)
+
+
 class ClampAt(Enum):
     start = "start"  # clip the position into the workspace before planning (Passino)
     end = "end"  # clip after motion, perturbation and the safe-distance shift
@@ -113,6 +125,9 @@ class ObstaclesConfig:
     region: BoxConfig | None  # where random centres may fall (null: the workspace)
     fixed: list[ObstacleSpec]  # hand-placed obstacles
     max_tries: int = field(metadata=rules(at_least(1), at_most(MAX_TRIES)))  # draws
+    motion: ObstacleMotion  # static, or moving (reflected at the workspace bounds)
+    speed_range: list[float] = field(metadata=rules(ordered_range()))  # distance per step
+    # ~ U[lo, hi], drawn per obstacle (constant_velocity) or per obstacle and step (random_walk)
 
 
 @dataclass
@@ -190,6 +205,24 @@ class ScenarioConfig:
                 )
 
 
+@dataclass
+class SensingConfig:
+    """What each vehicle knows of the world (`sensing` group; `full` is exact, total knowledge)."""
+
+    range: float | None = field(metadata=rules(optional(positive)))  # an obstacle is sensed
+    # when its centre is within this distance (null: every obstacle, always)
+    memory: SensingMemory  # which sightings a vehicle plans with
+    neighbour_range: float | None = field(metadata=rules(optional(positive)))  # other vehicles
+    # are seen within this distance (null: all)
+    position_noise: float = field(metadata=rules(nonnegative))  # sigma of each sighting's centre
+    widening: float = field(metadata=rules(nonnegative))  # k in v' = sqrt(v^2 + k sigma_est^2)
+
+    @property
+    def full(self) -> bool:
+        """Exact, total knowledge: every vehicle sees every obstacle and vehicle, as before."""
+        return self.range is None and self.neighbour_range is None and self.position_noise == 0
+
+
 class CostSelection(Enum):
     all = "all"  # every vehicle's cost vectors
     first = "first"  # vehicles 0..first-1
@@ -229,3 +262,30 @@ class Config:
     scenario: ScenarioConfig
     planner: PlannerConfig  # one of the `planner` group's schemas (ContourPlannerConfig, ...)
     record: RecordConfig
+    sensing: SensingConfig
+
+
+def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
+    """The resolved config as logged and digested: options added after the first logs are left
+    out while they are off, so that a run that does not use them keeps its bytes (run.mcap,
+    digests, recording ids). Off: `sensing` at full knowledge, obstacles static."""
+    logged = dict(resolved)
+    sensing = logged.get("sensing")
+    if isinstance(sensing, dict) and is_full_sensing(sensing):
+        del logged["sensing"]
+    scenario = logged.get("scenario")
+    if not isinstance(scenario, dict):
+        return logged
+    obstacles = scenario.get("obstacles")
+    if isinstance(obstacles, dict) and obstacles.get("motion") == ObstacleMotion.static.value:
+        kept = {k: v for k, v in obstacles.items() if k not in ("motion", "speed_range")}
+        logged["scenario"] = {**scenario, "obstacles": kept}
+    return logged
+
+
+def is_full_sensing(sensing: dict[str, Any]) -> bool:
+    return (
+        sensing.get("range") is None
+        and sensing.get("neighbour_range") is None
+        and sensing.get("position_noise") == 0
+    )

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from troop.config.schema import Config
-from troop.core.loop import RunTally, min_separation, simulate
+from troop.core.loop import RunTally, min_separation, run_steps
 from troop.core.planners import make_planner
 from troop.core.scenario import Scenario, build_scenario
-from troop.core.seeding import stream
 from troop.core.world import core_distances
 
 
@@ -31,12 +30,16 @@ class Verdict:
 def judge(scenario: Scenario, positions: np.ndarray, arrival_step: np.ndarray) -> Verdict:
     """(K+1, m, D) positions of a run of `scenario` -> its Verdict."""
     separation = np.array([min_separation(p) for p in positions])
-    obstacles = scenario.world.obstacles
-    if len(obstacles):
-        flat = core_distances(positions.reshape(-1, positions.shape[-1]), obstacles)
-        clearance = flat.reshape(len(positions), -1).min(axis=1)
-    else:
+    world = scenario.world
+    if not len(world.obstacles):
         clearance = np.full(len(positions), np.inf)
+    elif world.moving:  # against each obstacle where it is at that pose
+        clearance = np.array(
+            [core_distances(p, world.obstacles_at(k)).min() for k, p in enumerate(positions)]
+        )
+    else:
+        flat = core_distances(positions.reshape(-1, positions.shape[-1]), world.obstacles)
+        clearance = flat.reshape(len(positions), -1).min(axis=1)
     return Verdict(
         arrived=bool(np.all(arrival_step >= 0)),
         min_separation=float(separation.min()),
@@ -48,10 +51,11 @@ def judge(scenario: Scenario, positions: np.ndarray, arrival_step: np.ndarray) -
 
 def trajectory(config: Config, seed: int) -> tuple[Scenario, np.ndarray, RunTally]:
     """Run `config` for `seed` in memory: its scenario, (K+1, m, D) positions and tally."""
+    config = replace(config, seed=seed)
     scenario = build_scenario(config.scenario, seed)
     tally = RunTally()
     poses = []
-    for record in simulate(scenario, make_planner(config.planner), stream(seed, "perturbation")):
+    for record in run_steps(config, scenario, make_planner(config.planner)):
         tally.add(record)
         poses.append(record.positions)
     return scenario, np.stack(poses), tally

@@ -13,11 +13,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
-from troop.config.schema import ClampAt, PerturbationConfig
+from troop.config.schema import ClampAt, Config, PerturbationConfig
 from troop.core.behaviour import draw_perturbation, safe_distance_shift
 from troop.core.geometry import unit_vectors
 from troop.core.planners.base import Plan, Planner
 from troop.core.scenario import Scenario
+from troop.core.seeding import stream
+from troop.core.sensing import FullKnowledge, Sensor, make_sensor
 from troop.core.state import StepRecord, TroopState
 
 
@@ -82,25 +84,48 @@ def min_separation(positions: np.ndarray) -> float:
 
 
 def simulate(
-    scenario: Scenario, planner: Planner, perturbation_rng: np.random.Generator
+    scenario: Scenario,
+    planner: Planner,
+    perturbation_rng: np.random.Generator,
+    sensor: Sensor | None = None,
 ) -> Iterator[StepRecord]:
     """Poses k = 0..K of a run, to the arrival of all vehicles or `max_steps`, each with the
-    planner's decision there (none at the final pose K)."""
+    obstacles there, what the troop perceived (`sensor`; None: full knowledge) and the
+    planner's decision (none at the final pose K)."""
+    world = scenario.world
+    sensor = FullKnowledge(world.moving) if sensor is None else sensor
     state = initial_state(scenario)
     k = 0
     while k < scenario.max_steps and not state.arrived.all():
         if scenario.clamp_at is ClampAt.start:
-            state = replace(state, positions=scenario.world.workspace.clamp(state.positions))
+            state = replace(state, positions=world.workspace.clamp(state.positions))
+        obstacles = world.obstacles_at(k)
+        perception = sensor.observe(k, state.positions, obstacles)
         started = time.perf_counter()
-        plan = planner.plan(
-            state.positions, state.predicted, scenario.targets, scenario.world.obstacles_at(k)
-        )
+        plan = planner.plan(state.positions, state.predicted, scenario.targets, perception)
         seconds = time.perf_counter() - started
-        yield StepRecord(k, state, plan.costs, min_separation(state.positions), seconds)
+        separation = min_separation(state.positions)
+        yield StepRecord(k, state, plan.costs, separation, seconds, obstacles, perception)
         state = advance(state, plan, scenario, planner.perturbation, perturbation_rng)
         state = mark_arrivals(state, scenario, k + 1)
         k += 1
-    yield StepRecord(k, state, None, min_separation(state.positions), 0.0)
+    obstacles = world.obstacles_at(k)
+    perception = sensor.observe(k, state.positions, obstacles)
+    yield StepRecord(k, state, None, min_separation(state.positions), 0.0, obstacles, perception)
+
+
+def run_steps(config: Config, scenario: Scenario, planner: Planner) -> Iterator[StepRecord]:
+    """`simulate` a run of `config` (built into `scenario` and `planner`), every random stream
+    drawn from config.seed."""
+    world = scenario.world
+    sensor = make_sensor(
+        config.sensing,
+        scenario.n_vehicles,
+        world.obstacles,
+        world.moving,
+        stream(config.seed, "sensing"),
+    )
+    return simulate(scenario, planner, stream(config.seed, "perturbation"), sensor)
 
 
 @dataclass

@@ -10,7 +10,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from troop.config.rules import LIMIT
-from troop.config.schema import BoxConfig, ClampAt, LayoutConfig, ObstaclesConfig, ScenarioConfig
+from troop.config.schema import (
+    BoxConfig,
+    ClampAt,
+    LayoutConfig,
+    ObstacleMotion,
+    ObstaclesConfig,
+    ScenarioConfig,
+)
+from troop.core.motion import ObstacleTrack
 from troop.core.planners.base import Contour
 from troop.core.seeding import stream
 from troop.core.world import Obstacles, Workspace, World
@@ -76,7 +84,7 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     steps = stream(seed, "speeds").uniform(low, high, size=len(starts))
     return Scenario(
         name=config.name,
-        world=World(workspace, obstacles),
+        world=World(workspace, obstacles, track(config.obstacles, workspace, obstacles, seed)),
         goals=goals,
         starts=starts,
         targets=targets,
@@ -90,6 +98,23 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
         max_steps=config.max_steps,
         dt=config.dt,
         clamp_at=config.clamp_at,
+    )
+
+
+def track(
+    config: ObstaclesConfig, workspace: Workspace, obstacles: Obstacles, seed: int
+) -> ObstacleTrack | None:
+    """The moving obstacles' track (None when they are static); they start inside."""
+    if config.motion is ObstacleMotion.static:
+        return None
+    check_inside(workspace, obstacles.centres, "scenario.obstacles.fixed")
+    return ObstacleTrack(
+        config.motion,
+        workspace.lower,
+        workspace.upper,
+        list(config.speed_range),
+        stream(seed, "obstacle_motion"),
+        [obstacles.centres],
     )
 
 

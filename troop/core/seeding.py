@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-PURPOSES = ("obstacles", "speeds", "perturbation", "layout")
+PURPOSES = ("obstacles", "speeds", "perturbation", "layout", "obstacle_motion", "sensing")
 
 
 def stream(seed: int, purpose: str) -> np.random.Generator:
-    """The generator for `purpose` ("obstacles", "speeds", "perturbation" or "layout")."""
+    """The generator for `purpose` (one of PURPOSES; new purposes go at the end)."""
     key = PURPOSES.index(purpose)
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(key,)))

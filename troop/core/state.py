@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from troop.core.planners.base import CostTerms
+from troop.core.sensing import Perception
+from troop.core.world import Obstacles
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,8 @@ class StepRecord:
     costs: CostTerms | None  # the planner's cost vectors at pose k
     min_separation: float  # the smallest distance between two vehicles at pose k (inf if alone)
     planner_seconds: float  # wall-clock time of the planner at pose k (0 at the final pose)
+    obstacles: Obstacles | None = None  # the obstacles' true centres at pose k
+    perception: Perception | None = None  # what the troop perceived at pose k
 
     @property
     def positions(self) -> np.ndarray:

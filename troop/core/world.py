@@ -8,11 +8,12 @@ Points are (..., D): nothing here assumes D = 2 except the map's grid.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from troop.config.schema import ObstacleCombine
+from troop.core.motion import ObstacleTrack
 from troop.core.peaks import peaks_on_contour
 
 
@@ -42,15 +43,23 @@ class Obstacles:
 
 @dataclass(frozen=True)
 class World:
-    """The workspace and its obstacles. The loop asks for the obstacles of every step: this
-    world is static; a changing one (moving or sensed obstacles) extends it."""
+    """The workspace and its obstacles: static, or moving along a track (`troop.core.motion`).
+    The loop asks for the obstacles of every step; what each vehicle knows of them is the
+    sensing's (`troop.core.sensing`)."""
 
     workspace: Workspace
     obstacles: Obstacles  # at step 0
+    track: ObstacleTrack | None = None  # moving obstacles' centres per step; None: static
+
+    @property
+    def moving(self) -> bool:
+        return self.track is not None
 
     def obstacles_at(self, step: int) -> Obstacles:
-        """The obstacles the troop faces at step k."""
-        return self.obstacles
+        """The obstacles (their true centres) at step k."""
+        if self.track is None:
+            return self.obstacles
+        return replace(self.obstacles, centres=self.track.at(step))
 
 
 def obstacle_map(points: np.ndarray, obstacles: Obstacles, combine: ObstacleCombine) -> np.ndarray:

@@ -15,10 +15,9 @@ from support.runs import Kept, composed
 from troop.app.lifecycle import record_run
 from troop.app.recorders import make_header
 from troop.config.schema import Config
-from troop.core.loop import simulate
+from troop.core.loop import run_steps
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
-from troop.core.seeding import stream
 from troop.core.state import StepRecord
 from troop.log_contract import LOG_FILE
 from troop.record.mcap.recorder import McapRecorder
@@ -48,7 +47,7 @@ def steps_of(config: Config) -> tuple[RunHeader, Iterator[StepRecord]]:
     scenario = build_scenario(config.scenario, config.seed)
     planner = make_planner(config.planner)
     header = make_header(config, scenario, planner, {}, "rid")
-    return header, simulate(scenario, planner, stream(config.seed, "perturbation"))
+    return header, run_steps(config, scenario, planner)
 
 
 def test_a_run_to_max_steps_is_complete_and_every_recorder_saw_every_step(

@@ -13,10 +13,9 @@ from support.runs import Kept, composed
 from troop.app import signals
 from troop.app.lifecycle import record_run
 from troop.app.recorders import make_header
-from troop.core.loop import simulate
+from troop.core.loop import run_steps
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
-from troop.core.seeding import stream
 from troop.core.state import StepRecord
 from troop.record.recorder import RunOutcome
 
@@ -68,7 +67,7 @@ def test_a_signal_in_a_write_is_held_then_finishes_the_run_as_incomplete(
     scenario = build_scenario(config.scenario, config.seed)
     planner = make_planner(config.planner)
     header = make_header(config, scenario, planner, resolved, "test")
-    steps = simulate(scenario, planner, stream(config.seed, "perturbation"))
+    steps = run_steps(config, scenario, planner)
     sender, log = Signaller(at=6, signum=signum), Kept()
     with pytest.raises(KeyboardInterrupt) as raised:
         record_run(steps, lambda: header, [sender], log)

@@ -16,6 +16,7 @@ from troop.core.judge import trajectory
 from troop.core.loop import RunTally, advance, initial_state, min_separation
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
+from troop.core.sensing import exact
 from troop.core.state import StepRecord
 
 PASSINO_OBSTACLES = [
@@ -149,9 +150,8 @@ def test_advance_moves_along_the_planned_heading_by_the_vehicles_step(
     scenario = build_scenario(arrival_scenario(step_range=[0.1, 0.3]), 4)
     state = initial_state(scenario)
     planner = make_planner(config.planner)
-    plan = planner.plan(
-        state.positions, state.predicted, scenario.targets, scenario.world.obstacles
-    )
+    perception = exact(scenario.world.obstacles)
+    plan = planner.plan(state.positions, state.predicted, scenario.targets, perception)
     plan = replace(plan, headings=np.array([0.0, 0.5 * math.pi]))
     rng = np.random.default_rng(0)
     moved = advance(state, plan, scenario, config.planner.perturbation, rng)

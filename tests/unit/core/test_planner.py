@@ -25,6 +25,7 @@ from troop.core.planners.contour import (
     goal_cost,
     neighbour_cost,
 )
+from troop.core.sensing import exact
 from troop.core.world import Obstacles
 
 # --- contour ---------------------------------------------------------------------------------
@@ -273,7 +274,7 @@ def test_contour_costs_terms_are_weighted_and_composite_is_their_sum(combine, ki
     # every neighbour within reach (1 + 4 * 0.7), so the brute force needs no cutoff
     assert max(math.dist(p, q) for p in positions for q in predicted) < r + 4.0 * 0.7
     rtol = neighbour_rtol(r, config.neighbour_width, config.neighbour_cutoff, terms=2)
-    terms = contour_costs(positions, predicted, targets, obs, config)
+    terms = contour_costs(positions, predicted, targets, exact(obs), config)
 
     nb = brute_neighbour_cost(positions.tolist(), predicted.tolist(), n, r, config.neighbour_width)
     for i, (px, py) in enumerate(positions.tolist()):
@@ -301,7 +302,7 @@ def test_contour_costs_without_neighbour_weight_has_a_zero_neighbour_term():
     obs, _ = world()
     positions = np.array([[0.0, 0.0], [0.2, 0.0]])  # very close: the term would be large
     targets = np.array([[5.0, 5.0], [5.0, 5.0]])
-    terms = contour_costs(positions, positions, targets, obs, planner(w_neighbour=0.0))
+    terms = contour_costs(positions, positions, targets, exact(obs), planner(w_neighbour=0.0))
     assert terms.neighbour.shape == (2, 12)
     assert np.all(terms.neighbour == 0.0)
     np.testing.assert_array_equal(terms.composite, terms.goal + terms.obstacle)
@@ -312,7 +313,7 @@ def test_contour_costs_goal_only_steers_straight_at_the_goal():
     empty = Obstacles(np.zeros((0, 2)), np.zeros(0), np.zeros(0))
     positions = np.array([[0.0, 0.0]])
     targets = np.array([[0.0, 10.0]])
-    terms = contour_costs(positions, positions, targets, empty, planner(w_neighbour=0.0))
+    terms = contour_costs(positions, positions, targets, exact(empty), planner(w_neighbour=0.0))
     assert np.all(terms.obstacle == 0.0)
     assert terms.chosen.tolist() == [3]
 
@@ -333,8 +334,12 @@ def test_obstacle_cutoff_drops_far_peaks_and_keeps_near_ones_exactly(combine):
         "w_obstacle": 1.0,
         "obstacle_combine": combine,
     }
-    cut = contour_costs(positions, positions, targets, obs, planner(obstacle_cutoff=2.0, **only))
-    full = contour_costs(positions, positions, targets, obs, planner(obstacle_cutoff=None, **only))
+    cut = contour_costs(
+        positions, positions, targets, exact(obs), planner(obstacle_cutoff=2.0, **only)
+    )
+    full = contour_costs(
+        positions, positions, targets, exact(obs), planner(obstacle_cutoff=None, **only)
+    )
     for k in range(n):
         theta = k * 2.0 * math.pi / n
         x, y = radius * math.cos(theta), radius * math.sin(theta)
@@ -382,9 +387,9 @@ def test_contour_planner_heads_for_the_cheapest_contour_point():
     assert contour.perturbation is config.perturbation
     assert contour.contour.radius == config.contour_radius
     np.testing.assert_array_equal(contour.contour.angles, contour_angles(config.n_directions))
-    plan = contour.plan(positions, predicted, targets, obs)
+    plan = contour.plan(positions, predicted, targets, exact(obs))
     assert isinstance(plan, Plan)
-    expected = contour_costs(positions, predicted, targets, obs, config)
+    expected = contour_costs(positions, predicted, targets, exact(obs), config)
     for term in ("goal", "obstacle", "neighbour", "composite"):
         np.testing.assert_array_equal(getattr(plan.costs, term), getattr(expected, term))
     step = 2.0 * math.pi / config.n_directions

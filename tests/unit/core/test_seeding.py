@@ -16,10 +16,15 @@ def test_streams_differ_by_purpose_and_by_seed() -> None:
     draws = {
         (seed, purpose): tuple(stream(seed, purpose).random(4).tolist())
         for seed in (0, 1)
-        for purpose in ("obstacles", "speeds", "perturbation", "layout")
+        for purpose in PURPOSES
     }
     assert len(set(draws.values())) == len(draws)
-    assert set(PURPOSES) == {purpose for _, purpose in draws}
+
+
+def test_the_first_four_streams_keep_their_spawn_keys() -> None:
+    """New purposes go at the end: the streams of existing runs never move."""
+    assert PURPOSES[:4] == ("obstacles", "speeds", "perturbation", "layout")
+    assert {"obstacle_motion", "sensing"} <= set(PURPOSES[4:])
 
 
 def test_a_stream_is_the_same_every_time_it_is_made() -> None:

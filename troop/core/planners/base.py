@@ -12,6 +12,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from troop.config.schema import PerturbationConfig
+from troop.core.sensing import Perception
 from troop.core.world import Obstacles
 
 
@@ -55,10 +56,11 @@ class Planner(Protocol):
         positions: np.ndarray,
         predicted: np.ndarray,
         targets: np.ndarray,
-        obstacles: Obstacles,
+        perception: Perception,
     ) -> Plan:
         """positions, predicted (next pose of each vehicle, as the others expect it) and
-        targets (m, D), the obstacles at this step -> the chosen headings and their costs."""
+        targets (m, D), what the troop perceives at this step (the obstacles each vehicle knows,
+        the neighbours it sees) -> the chosen headings and their costs."""
         ...
 
     def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:

@@ -3,7 +3,8 @@
 Each vehicle i scores N points x_im = p_i + r [cos theta_m, sin theta_m], theta_m = m 2 pi / N, with
   J_im = w1 M_p(x_im) + w2 g(x_im) + w3 sum_j exp(-||x_im - q_j||^2 / s^2)
 (obstacles, goal, neighbours at their predicted positions q_j) and steps toward argmin_m J_im.
-Arrays: positions (m, 2), costs (m, N).
+Each vehicle scores the obstacles it knows, at the centres it estimates, and the neighbours it
+sees (`troop.core.sensing`). Arrays: positions (m, 2), costs (m, N).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from troop.config.schema import ContourPlannerConfig, GoalCost, ObstacleCombine
 from troop.core.geometry import unit_vectors
 from troop.core.peaks import peaks_on_contour
 from troop.core.planners.base import Contour, CostTerms, Plan
+from troop.core.sensing import KnownObstacles, Perception
 from troop.core.world import Obstacles, obstacle_map
 
 
@@ -53,39 +55,31 @@ def obstacle_cost(
     positions: np.ndarray,
     directions: np.ndarray,
     radius: float,
-    obstacles: Obstacles,
+    known: KnownObstacles,
     combine: ObstacleCombine,
     cutoff: float | None,
     weight: float = 1.0,
 ) -> np.ndarray:
-    """(m, N) weight times M_p (eq. 12) at every contour point (w c_i as each peak's weight).
+    """(m, N) weight times M_p (eq. 12) at every contour point (w c_i as each peak's weight),
+    over the obstacles each vehicle knows, at the centres it estimates.
 
     With a cutoff, an obstacle whose centre is farther than radius + cutoff * v_i from p_i is left
     out; each one left out is below c_i exp(-cutoff^2) at every contour point.
     """
-    m, n = len(positions), len(obstacles)
     if weight == 0.0:
-        return np.zeros((m, len(directions)))
-    if cutoff is None:
-        near = np.ones((m, n), dtype=bool)
-    else:
-        gap = positions[:, None, :] - obstacles.centres[None, :, :]
-        near = np.einsum("mnk,mnk->mn", gap, gap) < (radius + cutoff * obstacles.widths) ** 2
-    owner, peak = np.nonzero(near)
+        return np.zeros((len(positions), len(directions)))
+    owner, peak = known.within(positions, radius, cutoff)
+    centres, widths, weights = known.peaks(owner, peak)
     return peaks_on_contour(
-        positions,
-        directions,
-        radius,
-        owner,
-        obstacles.centres[peak],
-        obstacles.widths[peak],
-        weight * obstacles.weights[peak],
-        combine,
+        positions, directions, radius, owner, centres, widths, weight * weights, combine
     )
 
 
-def neighbour_pairs(positions: np.ndarray, predicted: np.ndarray, reach: float) -> np.ndarray:
-    """(K, 2) pairs (i, j), i != j, with ||p_i - q_j|| < reach, sorted by i then j (KD-tree).
+def neighbour_pairs(
+    positions: np.ndarray, predicted: np.ndarray, reach: float, seen: float | None = None
+) -> np.ndarray:
+    """(K, 2) pairs (i, j), i != j, with ||p_i - q_j|| < reach, sorted by i then j (KD-tree);
+    with `seen`, only those with ||p_i - p_j|| <= seen (i sees j now).
 
     Candidates come from one tree over the current positions, widened by the largest step
     ||q_j - p_j||, then filtered exactly.
@@ -96,7 +90,11 @@ def neighbour_pairs(positions: np.ndarray, predicted: np.ndarray, reach: float) 
     )
     ij = np.concatenate([pairs, pairs[:, ::-1]]).astype(np.intp)
     d = positions[ij[:, 0]] - predicted[ij[:, 1]]
-    ij = ij[np.einsum("kj,kj->k", d, d) < reach**2]
+    near = np.einsum("kj,kj->k", d, d) < reach**2
+    if seen is not None:
+        apart = positions[ij[:, 0]] - positions[ij[:, 1]]
+        near &= np.einsum("kj,kj->k", apart, apart) <= seen**2
+    ij = ij[near]
     return ij[np.argsort(ij[:, 0] * len(positions) + ij[:, 1])]
 
 
@@ -108,8 +106,10 @@ def neighbour_cost(
     width: float,
     cutoff: float,
     weight: float = 1.0,
+    seen: float | None = None,
 ) -> np.ndarray:
-    """(m, N) weight times the sum over other vehicles j of exp(-||x_im - q_j||^2 / width^2).
+    """(m, N) weight times the sum over other vehicles j of exp(-||x_im - q_j||^2 / width^2)
+    (with `seen`, over those within that distance of vehicle i: `sensing.neighbour_range`).
 
     Peaks whose centre is farther than radius + cutoff * width from p_i are left out; each one
     left out is below exp(-cutoff^2) at every contour point. Evaluated in float32 (the log keeps
@@ -118,7 +118,7 @@ def neighbour_cost(
     """
     if weight == 0.0:
         return np.zeros((len(positions), len(directions)))
-    pairs = neighbour_pairs(positions, predicted, radius + cutoff * width)
+    pairs = neighbour_pairs(positions, predicted, radius + cutoff * width, seen)
     ones = np.ones(len(pairs))
     return peaks_on_contour(
         positions,
@@ -137,7 +137,7 @@ def contour_costs(
     positions: np.ndarray,
     predicted: np.ndarray,
     targets: np.ndarray,
-    obstacles: Obstacles,
+    perception: Perception,
     planner: ContourPlannerConfig,
 ) -> CostTerms:
     """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
@@ -148,7 +148,7 @@ def contour_costs(
         positions,
         directions,
         r,
-        obstacles,
+        perception.obstacles,
         planner.obstacle_combine,
         planner.obstacle_cutoff,
         planner.w_obstacle,
@@ -161,6 +161,7 @@ def contour_costs(
         planner.neighbour_width,
         planner.neighbour_cutoff,
         planner.w_neighbour,
+        perception.neighbour_range,
     )
     composite = goal + obstacle
     composite += neighbour
@@ -180,9 +181,9 @@ class ContourPlanner:
         positions: np.ndarray,
         predicted: np.ndarray,
         targets: np.ndarray,
-        obstacles: Obstacles,
+        perception: Perception,
     ) -> Plan:
-        costs = contour_costs(positions, predicted, targets, obstacles, self.config)
+        costs = contour_costs(positions, predicted, targets, perception, self.config)
         return Plan(self.contour.angles[costs.chosen], costs)
 
     def log_metadata(self) -> dict[str, Any]:
