@@ -159,6 +159,36 @@ def test_the_viewer_draws_every_view_without_a_problem_and_takes_a_live_stream(
             viewer.quit()
 
 
+def test_the_viewer_draws_the_known_map_and_moving_obstacles_without_a_problem(
+    cli: Cli, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """scenario=unknown with moving obstacles: both map views side by side, every view drawn
+    without a report at the first, a middle and the last step."""
+    from rerun.experimental import ViewerClient
+
+    if not vulkan_driver_installed() and os.environ.get("CI") != "true":
+        pytest.skip("needs a Vulkan driver: apt-get install mesa-vulkan-drivers (CI installs it)")
+    moving = "scenario.obstacles.motion=constant_velocity"
+    assert_ok(cli("scenario=unknown", moving, "seed=3", "scenario.max_steps=40"))
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
+    spawned = ViewerClient.spawn(
+        headless=True, port=free_port(), hide_welcome_screen=True, executable_path=rerun_cli()
+    )
+    with spawned as viewer:
+        try:
+            viewer.open(str((cli.run_dir / "run.rrd").resolve()))
+            for step in (0, 20, 40):
+                viewer.set_time("step", sequence=step, play_state="paused")
+                views = settled_views(viewer)
+                problems = {v.name: v.reports for v in views if v.reports}
+                assert not problems, f"at step {step}: {problems}"
+            names = {v.name for v in views}
+            assert "Troop on the obstacle map M_p" in names
+            assert "What the troop knows: M_p of the sensed obstacles" in names
+        finally:
+            viewer.quit()
+
+
 def test_a_spawned_viewer_listens_on_this_machine_only(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

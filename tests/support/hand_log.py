@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from mcap.writer import Writer
 
-from troop.config.schema import ClampAt, ObstacleCombine
+from troop.config.schema import ClampAt, ObstacleCombine, SensingConfig, SensingMemory
 from troop.core.planners.base import Contour, CostTerms
 from troop.core.planners.contour import contour_angles
 from troop.core.scenario import Scenario
@@ -38,6 +38,7 @@ CONFIG: dict[str, Any] = {  # the resolved config they log (what world_metadata 
     },
 }
 NO_OBSTACLES = Obstacles(np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+FULL_KNOWLEDGE = SensingConfig(None, SensingMemory.shared, None, 0.0, 2.0)
 WORKSPACE = Workspace(np.array([-20.0, -20.0]), np.array([20.0, 20.0]))
 
 
@@ -71,7 +72,10 @@ def hand_header(
     planner = config["planner"]
     workspace = scenario.world.workspace
     points, size = map_grid(workspace, map_cells)
-    field = obstacle_map(points, scenario.world.obstacles, ObstacleCombine.sum)
+
+    def field_of(obstacles: Obstacles) -> np.ndarray:
+        return obstacle_map(points, obstacles, ObstacleCombine.sum).astype(np.float32)
+
     angles = contour_angles(planner["n_directions"])
     keys = ("contour_radius", "w_obstacle", "obstacle_combine", "obstacle_cutoff", "w_goal")
     keys += ("goal_cost", "w_neighbour", "neighbour_width", "neighbour_cutoff")
@@ -83,10 +87,12 @@ def hand_header(
             **{key: planner[key] for key in keys},
             "neighbour_prediction": "last position plus last displacement",
         },
-        obstacle_map=ObstacleMap(field.astype(np.float32), workspace.lower, size),
+        obstacle_map=ObstacleMap(field_of(scenario.world.obstacles), workspace.lower, size),
         config=config,
         cost_vehicles=np.arange(scenario.n_vehicles),
         recording_id=recording_id,
+        sensing=FULL_KNOWLEDGE,
+        field_of=field_of,
     )
 
 

@@ -12,7 +12,7 @@ import numpy as np
 from troop.config.schema import Config, CostsConfig, CostSelection, RecordConfig, Viewer
 from troop.core.planners.base import Planner
 from troop.core.scenario import Scenario
-from troop.core.world import map_grid
+from troop.core.world import Obstacles, map_grid
 from troop.errors import UserError
 from troop.log_contract import LOG_FILE, RECORDING_FILE
 from troop.record.mcap.recorder import McapRecorder
@@ -34,15 +34,20 @@ def make_header(
     """The run's static header, built once for every recorder (the map M_p sampled once)."""
     workspace = scenario.world.workspace
     points, size = map_grid(workspace, config.record.map_cells)
-    field = planner.obstacle_field(points, scenario.world.obstacles).astype(np.float32)
+
+    def field_of(obstacles: Obstacles) -> np.ndarray:
+        return planner.obstacle_field(points, obstacles).astype(np.float32)
+
     return RunHeader(
         scenario=scenario,
         contour=planner.contour,
         planner_metadata=planner.log_metadata(),
-        obstacle_map=ObstacleMap(field, workspace.lower, size),
+        obstacle_map=ObstacleMap(field_of(scenario.world.obstacles), workspace.lower, size),
         config=resolved,
         cost_vehicles=cost_vehicles(config.record.costs, scenario.n_vehicles),
         recording_id=rid,
+        sensing=config.sensing,
+        field_of=field_of,
     )
 
 

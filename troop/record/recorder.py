@@ -7,14 +7,17 @@ header to every recorder; `troop.app.lifecycle` closes every recorder whatever t
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
+from troop.config.schema import SensingConfig
 from troop.core.planners.base import Contour
 from troop.core.scenario import Scenario
 from troop.core.state import StepRecord
+from troop.core.world import Obstacles
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,9 @@ class RunHeader:
     config: dict[str, Any]  # the resolved config (without Hydra's section), as logged
     cost_vehicles: np.ndarray  # (c,) ascending: the vehicles whose cost vectors are recorded
     recording_id: str  # names the run in a viewer: same config and seed, same id
+    sensing: SensingConfig  # what the troop knows of the world (`full`: everything, exactly)
+    field_of: Callable[[Obstacles], np.ndarray]  # M_p of any obstacles on obstacle_map's grid:
+    # (rows, cols) float32, the planner's obstacle_field (a map of what the troop knows)
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,6 @@
 """Arrow columns that `rerun-sdk` 0.41 has no batch constructor for (the code tied to its
-Arrow types): bar-chart tensors per row, two-point line strips, and columns of ready arrays."""
+Arrow types): bar-chart tensors per row, two-point line strips (trails), and columns of ready
+arrays."""
 
 from __future__ import annotations
 
@@ -65,3 +66,20 @@ def column(
 ) -> rr.ComponentColumn:
     """A column of `array`'s rows split into `lengths` rows per step (default: one)."""
     return rr.ComponentColumn(descriptor, ArrowBatch(array), lengths=lengths)
+
+
+def trail_column(
+    previous: np.ndarray | None, steps: np.ndarray, points: np.ndarray
+) -> tuple[np.ndarray, rr.ComponentColumn] | None:
+    """Trails of (s, p, 2) points at `steps`: at step k one segment per point from k-1 to k,
+    `previous` (p, 2) at the step before the first (None at k = 0: no segment there).
+    -> (the steps with segments, their LineStrips2D column), or None if there are none."""
+    if previous is None:
+        before, steps, points = points[:-1], steps[1:], points[1:]
+    else:
+        before = np.concatenate([previous[None], points[:-1]])
+    if len(steps) == 0:
+        return None
+    segments = np.stack([before, points], axis=2).reshape(-1, 2, 2)
+    lengths = np.full(len(steps), points.shape[1])
+    return steps, column(rr.LineStrips2D.descriptor_strips(), segment_strips(segments), lengths)

@@ -18,6 +18,9 @@ costs for the header's `cost_vehicles` only.
   /separation/min              the smallest inter-vehicle distance; /safe_distance, /contact
   /events/arrivals             one text line per arrival
   /run/status                  complete or incomplete and why (also the recording property `status`)
+
+With moving obstacles, the sensing range or partial knowledge on, their layers add entities
+(`moving`, `sensing`, `known`); with those options off the recording is as above.
 """
 
 from __future__ import annotations
@@ -34,8 +37,12 @@ from troop.core.geometry import sample_contour, unit_vectors
 from troop.core.state import StepRecord
 from troop.log_contract import TERMS
 from troop.record.recorder import RunHeader, RunOutcome
-from troop.record.rerun.arrow import column, segment_strips, tensor_rows
+from troop.record.rerun.arrow import column, tensor_rows, trail_column
 from troop.record.rerun.blueprint import blueprint
+from troop.record.rerun.known import KnownLayer
+from troop.record.rerun.layer import Layer, Send
+from troop.record.rerun.moving import MovingLayer
+from troop.record.rerun.sensing import RangeLayer
 from troop.record.rerun.sinks import sinks
 from troop.record.rerun.static import log_cost_styles, log_status, log_styles, log_world
 from troop.record.rerun.style import cost_colours
@@ -58,6 +65,19 @@ class PendingStep:
     min_separation: float
 
 
+def optional_layers(header: RunHeader, send: Send) -> list[Layer]:
+    """The parts of the recording whose options are on (`layer`): moving obstacles, the sensing
+    range, what the troop knows."""
+    found: list[Layer] = []
+    if header.scenario.world.moving:
+        found.append(MovingLayer(header, send))
+    if header.sensing.range is not None:
+        found.append(RangeLayer(header, send))
+    if not header.sensing.full:
+        found.append(KnownLayer(header, send))
+    return found
+
+
 class RerunRecorder:
     """Streams a run to `path` (an .rrd) and/or a live viewer (`record.viewer`)."""
 
@@ -67,6 +87,7 @@ class RerunRecorder:
         self.block_steps = max(record.block_steps, 1)
         self.pending: list[PendingStep] = []
         self.previous: PendingStep | None = None  # the last step sent (for trails and arrivals)
+        self.layers: list[Layer] = []  # the optional parts (`optional_layers`), from start on
 
     def start(self, header: RunHeader) -> None:
         """Open the file and/or the viewer (UserError if a viewer cannot be reached) and log the
@@ -83,6 +104,9 @@ class RerunRecorder:
             log_styles(self.stream, header)
             log_cost_styles(self.stream, header)
             log_status(self.stream, header, None)
+            self.layers = optional_layers(header, self.send)
+            for layer in self.layers:
+                layer.start(self.stream)
         except BaseException:
             self.stream.disconnect()  # never closed by the lifecycle: start did not return
             raise
@@ -104,6 +128,8 @@ class RerunRecorder:
             step.min_separation,
         )
         self.pending.append(pending)
+        for layer in self.layers:
+            layer.keep(step)
         if len(self.pending) >= self.block_steps:
             self.send_block()
 
@@ -139,6 +165,8 @@ class RerunRecorder:
                 positions[costed][:, self.header.cost_vehicles],
                 ~arrived[costed][:, self.header.cost_vehicles],
             )
+        for layer in self.layers:
+            layer.send_block(steps, positions)
         self.previous = block[-1]
 
     def send(self, entity: str, steps: np.ndarray, columns: list[rr.ComponentColumn]) -> None:
@@ -161,16 +189,10 @@ class RerunRecorder:
 
     def send_trails(self, steps: np.ndarray, positions: np.ndarray) -> None:
         """At step k one segment per vehicle from pose k-1 to pose k (none at k = 0)."""
-        if self.previous is None:
-            before, steps, positions = positions[:-1], steps[1:], positions[1:]
-        else:
-            before = np.concatenate([self.previous.positions[None], positions[:-1]])
-        if len(steps) == 0:
-            return
-        segments = np.stack([before, positions], axis=2).reshape(-1, 2, 2)
-        lengths = np.full(len(steps), positions.shape[1])
-        strips = column(rr.LineStrips2D.descriptor_strips(), segment_strips(segments), lengths)
-        self.send("/world/trails", steps, [strips])
+        before = None if self.previous is None else self.previous.positions
+        trails = trail_column(before, steps, positions)
+        if trails is not None:
+            self.send("/world/trails", trails[0], [trails[1]])
 
     def send_separation(self, steps: np.ndarray, smallest: np.ndarray) -> None:
         """The smallest inter-vehicle distance per step, with the safe and contact distances."""

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
+from troop.core.world import Obstacles
 from troop.log_contract import COMPLETE, INCOMPLETE, STATUS_FIELDS, TERMS
 from troop.record.recorder import RunHeader, RunOutcome
 from troop.record.rerun.style import (
@@ -20,13 +21,29 @@ from troop.record.rerun.style import (
 
 
 def log_world(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """The flip of /world, the map M_p, the bounds, obstacles and goals."""
+    """The flip of /world, the bounds and goals; the map M_p and the obstacles of a static world
+    (moving ones are `moving`'s, per step)."""
     workspace, log = header.scenario.world.workspace, stream.log
     log("/world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
+    if not header.scenario.world.moving:
+        log_map(stream, header)
+    extent = workspace.upper - workspace.lower
+    log(
+        "/world/bounds",
+        rr.Boxes2D(mins=workspace.lower, sizes=extent, colors=(220, 220, 220)),
+        static=True,
+    )
+    if not header.scenario.world.moving:
+        log_obstacles(stream, header)
+    log_goals(stream, header)
+
+
+def log_map(stream: rr.RecordingStream, header: RunHeader) -> None:
+    """M_p as a colour-mapped depth image in world units."""
     grid = header.obstacle_map
     field = grid.values  # row 0 at the lowest y, like the image's pixel row 0
     top = max(float(field.max()), 1e-6)
-    log(
+    stream.log(
         "/world/map",
         rr.DepthImage(
             field, meter=1.0, colormap=MAP_COLORMAP, depth_range=[0.0, top], draw_order=-10.0
@@ -34,36 +51,39 @@ def log_world(stream: rr.RecordingStream, header: RunHeader) -> None:
         rr.Transform3D(translation=[*grid.lower, 0.0], scale=[*grid.cell_size, 1.0]),
         static=True,
     )
-    extent = workspace.upper - workspace.lower
-    log(
-        "/world/bounds",
-        rr.Boxes2D(mins=workspace.lower, sizes=extent, colors=(220, 220, 220)),
-        static=True,
-    )
-    log_obstacles(stream, header)
-    log_goals(stream, header)
 
 
 def log_obstacles(stream: rr.RecordingStream, header: RunHeader) -> None:
     """Centres labelled with c_i and v_i, their width and core circles."""
     o, log = header.scenario.world.obstacles, stream.log
-    labels = [f"c={c:.1f} v={v:.1f}" for c, v in zip(o.weights, o.widths, strict=True)]
     log(
         "/world/obstacles",
-        rr.Points2D(o.centres, radii=-2.0, colors=(255, 255, 255), labels=labels),
+        rr.Points2D(o.centres, radii=-2.0, colors=(255, 255, 255), labels=obstacle_labels(o)),
         static=True,
     )
-    rings = (
-        ("width", 1.0, (180, 180, 180)),
-        ("core", header.scenario.core_radius, (255, 80, 80)),
-    )
-    for name, scale, colour in rings:
-        half = np.repeat(scale * o.widths[:, None], 2, axis=1)
+    for name, half, colour in obstacle_rings(o, header.scenario.core_radius):
         log(
             f"/world/obstacles/{name}",
             rr.Ellipses2D(centers=o.centres, half_sizes=half, colors=colour, line_radii=-1.0),
             static=True,
         )
+
+
+def obstacle_labels(obstacles: Obstacles) -> list[str]:
+    """c_i and v_i of each obstacle."""
+    pairs = zip(obstacles.weights, obstacles.widths, strict=True)
+    return [f"c={c:.1f} v={v:.1f}" for c, v in pairs]
+
+
+def obstacle_rings(
+    obstacles: Obstacles, core_radius: float
+) -> list[tuple[str, np.ndarray, tuple[int, int, int]]]:
+    """The width (v_i) and core (core_radius v_i) circles: name, (n, 2) half sizes, colour."""
+    rings = (("width", 1.0, (180, 180, 180)), ("core", core_radius, (255, 80, 80)))
+    return [
+        (name, np.repeat(scale * obstacles.widths[:, None], 2, axis=1), colour)
+        for name, scale, colour in rings
+    ]
 
 
 def log_goals(stream: rr.RecordingStream, header: RunHeader) -> None:
