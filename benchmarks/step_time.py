@@ -1,58 +1,71 @@
-"""Benchmark: ms per simulation step against the bare exponentials of the obstacle term.
+"""Benchmark: ms per simulation step against the bare exponentials of the obstacle term, and the
+cost of sensing and of moving obstacles against today's step at the same size.
 
-    python benchmarks/step_time.py [--sizes 4 100 1000 10000] [--steps 20]
+    python benchmarks/step_time.py [--sizes 4 100 1000 10000] [--steps 20] [--repeats 5]
 
-For each troop size m (swarm scenario, N = 72 directions, 8 obstacles, neighbours on) it takes
-the median time of whole steps (planner + motion + perturbation + safe distance) and, beside it,
-the best time of `np.exp(x, out=buf)` over m*N*8 float64 values into a preallocated buffer: the
-floor any implementation of eq. (12) on the contour must pay. The ratio says how close it comes.
+Every row is the `swarm` scenario with N = 72 directions and neighbours on, timed as whole steps
+of the loop itself (`troop.core.loop.run_steps`: the world's obstacles at step k, the sensor, the
+planner, motion, perturbation, safe distance, arrivals, the smallest separation): the median of
+`--steps` steps after one warm-up step, best of `--repeats` runs (a fresh scenario each), rows of
+one size interleaved so that the machine's load hits them alike. Beside it, the best time of
+`np.exp(x, out=buf)` over m*N*n float64 values into a preallocated buffer (n obstacles): the
+floor any implementation of eq. (12) on the contour must pay; `ratio` says how close it comes.
+`vs today` is the row's step over today's (full knowledge, static obstacles) at the same size.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from troop.app.configs import compose_config
-from troop.core.loop import advance, initial_state, mark_arrivals
+from troop.core.loop import run_steps
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
-from troop.core.seeding import stream
-from troop.core.sensing import exact
 
 N_DIRECTIONS = 72
 N_OBSTACLES = 8
+MOVING_VEHICLES = 1000  # the size of the moving-obstacle rows
+MOVING_OBSTACLES = 100
 
 
-def step_ms(m: int, steps: int) -> float:
-    """Median ms per step over `steps` steps after one warm-up step."""
-    config = compose_config(
-        "scenario=swarm",
-        f"scenario.layout.n_vehicles={m}",
-        f"scenario.layout.n_groups={min(4, m)}",
-        f"scenario.obstacles.count={N_OBSTACLES}",
-        f"planner.n_directions={N_DIRECTIONS}",
-    )
-    scenario = build_scenario(config.scenario, seed=0)
-    planner = make_planner(config.planner)
-    rng = stream(0, "perturbation")
-    state = initial_state(scenario)
-    obstacles = scenario.world.obstacles_at(0)
-    times = []
-    for k in range(steps + 1):
-        started = time.perf_counter()
-        plan = planner.plan(state.positions, state.predicted, scenario.targets, exact(obstacles))
-        state = advance(state, plan, scenario, planner.perturbation, rng)
-        state = mark_arrivals(state, scenario, k + 1)
-        times.append(time.perf_counter() - started)
-    return 1e3 * float(np.median(times[1:]))
+@dataclass(frozen=True)
+class Row:
+    """One line of the table: a world at a size, timed against `today` at the same size."""
+
+    vehicles: int
+    obstacles: int
+    world: str  # what differs from today's step
+    overrides: tuple[str, ...]  # the config overrides that make it so
+
+    def config_overrides(self) -> tuple[str, ...]:
+        return (
+            "scenario=swarm",
+            f"scenario.layout.n_vehicles={self.vehicles}",
+            f"scenario.layout.n_groups={min(4, self.vehicles)}",
+            f"scenario.obstacles.count={self.obstacles}",
+            f"planner.n_directions={N_DIRECTIONS}",
+            *self.overrides,
+        )
 
 
-def bare_exp_ms(m: int, repeats: int = 7) -> float:
-    """Best ms of np.exp over m*N*8 float64 values into a warm preallocated buffer."""
-    x = -np.random.default_rng(0).random(m * N_DIRECTIONS * N_OBSTACLES) * 10.0
+def step_ms(row: Row, steps: int) -> float:
+    """Median ms per whole step of the loop over `steps` steps after one warm-up step."""
+    config = compose_config(*row.config_overrides())
+    scenario = build_scenario(config.scenario, config.seed)
+    records = run_steps(config, scenario, make_planner(config.planner))
+    stamps = [time.perf_counter() for _ in itertools.islice(records, steps + 2)]
+    records.close()
+    return 1e3 * float(np.median(np.diff(stamps)[1:]))
+
+
+def bare_exp_ms(values: int, repeats: int = 7) -> float:
+    """Best ms of np.exp over `values` float64 values into a warm preallocated buffer."""
+    x = -np.random.default_rng(0).random(values) * 10.0
     out = np.empty_like(x)
     np.exp(x, out=out)
     best = np.inf
@@ -63,15 +76,54 @@ def bare_exp_ms(m: int, repeats: int = 7) -> float:
     return 1e3 * best
 
 
+def groups(sizes: list[int]) -> list[list[Row]]:
+    """Rows timed together, today's step first in each group."""
+    sensing = [
+        [
+            Row(m, N_OBSTACLES, "today", ()),
+            Row(m, N_OBSTACLES, "sensing=local (shared, range 4)", ("sensing=local",)),
+        ]
+        for m in sizes
+    ]
+    moving = [
+        Row(MOVING_VEHICLES, MOVING_OBSTACLES, "today", ()),
+        Row(
+            MOVING_VEHICLES,
+            MOVING_OBSTACLES,
+            "motion=constant_velocity",
+            ("scenario.obstacles.motion=constant_velocity",),
+        ),
+    ]
+    return [*sensing, moving]
+
+
+def best_ms(rows: list[Row], steps: int, repeats: int) -> list[float]:
+    """Best over `repeats` of each row's step_ms, the rows interleaved."""
+    best = [np.inf] * len(rows)
+    for _ in range(repeats):
+        best = [min(b, step_ms(row, steps)) for b, row in zip(best, rows, strict=True)]
+    return best
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[4, 100, 1000, 10000])
     parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    print(f"{'vehicles':>9} {'ms/step':>9} {'bare exp ms':>12} {'ratio':>7}")
-    for m in args.sizes:
-        step, bare = step_ms(m, args.steps), bare_exp_ms(m)
-        print(f"{m:>9} {step:>9.2f} {bare:>12.3f} {step / bare:>7.1f}")
+    print(
+        f"{'vehicles':>9} {'ms/step':>9} {'bare exp ms':>12} {'ratio':>7} "
+        f"{'obstacles':>9} {'vs today':>8}  world"
+    )
+    for rows in groups(args.sizes):
+        times = best_ms(rows, args.steps, args.repeats)
+        for row, step in zip(rows, times, strict=True):
+            bare = bare_exp_ms(row.vehicles * N_DIRECTIONS * row.obstacles)
+            print(
+                f"{row.vehicles:>9} {step:>9.2f} {bare:>12.3f} {step / bare:>7.1f} "
+                f"{row.obstacles:>9} {step / times[0]:>8.2f}  {row.world}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

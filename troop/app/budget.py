@@ -1,12 +1,13 @@
 """The memory a run will need, estimated from its config before anything is allocated.
 
 Every large array of a run grows with a product of config values: the planner's (vehicles x
-directions) cost arrays, the (vehicles x obstacles) pairs it scores, the obstacle map's
-(cells^2 x obstacles) peaks, the Rerun recorder's blocks of cost vectors and the metrics stage's
-read of the whole log. `estimate` adds them up, each term named after the key that drives it;
-`check_memory` refuses a run whose estimate exceeds the memory available (MemAvailable, or the
-cgroup's limit when lower), naming the largest term's key. The factors are measured peaks
-(README, "Bounds"), rounded up: the estimate errs high.
+directions) cost arrays, the (vehicles x obstacles) pairs it scores, the sensing's memory of
+(vehicles or 1) x obstacles x D estimates, the moving obstacles' (steps x obstacles x D) track,
+the obstacle map's (cells^2 x obstacles) peaks, the Rerun recorder's blocks of cost vectors and
+the metrics stage's read of the whole log. `estimate` adds them up, each term named after the
+key that drives it; `check_memory` refuses a run whose estimate exceeds the memory available
+(MemAvailable, or the cgroup's limit when lower), naming the largest term's key. The factors
+are measured peaks (README, "Bounds"), rounded up: the estimate errs high.
 
 `TROOP_FORCE=1` in the environment runs it anyway. It is an environment variable, not a config
 key: every config key is logged in run.mcap, and forcing changes nothing in what a run computes.
@@ -18,7 +19,14 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from troop.config.schema import Config, ContourPlannerConfig, CostSelection, Viewer
+from troop.config.schema import (
+    Config,
+    ContourPlannerConfig,
+    CostSelection,
+    ObstacleMotion,
+    SensingMemory,
+    Viewer,
+)
 from troop.errors import UserError
 
 FORCE = "TROOP_FORCE"  # =1: run even when the estimate exceeds the available memory
@@ -27,6 +35,11 @@ BASE = 300 * 2**20  # the interpreter, numpy, scipy, Rerun and pandas, before an
 PER_COST_VALUE = 64  # planner: the (m, N) terms, their sum and temporaries, float64
 PER_PAIR = 100  # planner: a (vehicle, obstacle) pair, its gap, its peak's affine form
 PER_VEHICLE = 2048  # state, KD-trees, layout slots, placement distances, poses in the log
+PER_SENSED_COORDINATE = 96  # sensing: a holder's coordinate of an obstacle in 12 float64 arrays
+# (sums, estimates, velocities, this step's sightings and their temporaries; 90 B measured)
+PER_TRACK_COORDINATE = 8  # moving obstacles: a centre's coordinate at one step, float64, kept
+PER_TRACK_STEP = 144  # moving obstacles: one step's (n, D) array object and its list slot (136 B)
+DIMENSIONS = 2  # D of the configured worlds
 PER_MAP_PEAK = 128  # obstacle map: a (cell, obstacle) peak while the map is sampled
 PER_MAP_CELL = 64  # obstacle map: the grid, the field, its image
 PER_RECORDED_VEHICLE = 256 * 2**10  # Rerun: the entities and views of a cost vehicle
@@ -92,6 +105,7 @@ def estimate(config: Config) -> list[Term]:
             (("record.map_cells", cells), obstacles),
         ),
     ]
+    terms += world_terms(config, vehicles, obstacles)
     values = c * directions * 4  # goal, obstacle, neighbour, composite
     if record.rrd or record.viewer is not Viewer.none:
         block = min(record.block_steps, scenario.max_steps)
@@ -117,6 +131,35 @@ def estimate(config: Config) -> list[Term]:
             ),
         ]
     return sorted(terms, key=lambda term: term.bytes, reverse=True)
+
+
+def world_terms(
+    config: Config, vehicles: tuple[str, int], obstacles: tuple[str, int]
+) -> list[Term]:
+    """The sensing's memory (one holder per vehicle, or one for the troop with `shared`) and
+    the moving obstacles' track, kept for every step up to max_steps; none when they are off."""
+    terms = []
+    n = obstacles[1]
+    if not config.sensing.full:
+        shared = config.sensing.memory is SensingMemory.shared
+        holders = 1 if shared else vehicles[1]
+        terms.append(
+            Term(
+                f"sensing memory: {holders} holders x {n} obstacles",
+                holders * n * DIMENSIONS * PER_SENSED_COORDINATE,
+                (obstacles,) if shared else (vehicles, obstacles),
+            )
+        )
+    steps = config.scenario.max_steps
+    if config.scenario.obstacles.motion is not ObstacleMotion.static:
+        terms.append(
+            Term(
+                f"moving obstacles: {n} obstacles x {steps} steps",
+                steps * (n * DIMENSIONS * PER_TRACK_COORDINATE + PER_TRACK_STEP),
+                (("scenario.max_steps", steps), obstacles),
+            )
+        )
+    return terms
 
 
 def available_memory() -> int | None:

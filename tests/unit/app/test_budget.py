@@ -67,3 +67,79 @@ def test_force_runs_it_anyway(
 def test_available_memory_is_read() -> None:
     room = available_memory()
     assert room is not None and room > 0
+
+
+def world_bytes(config: Config) -> dict[str, int]:
+    """The sensing and moving-obstacle terms of the estimate, by their key to lower."""
+    return {
+        term.key: term.bytes
+        for term in estimate(config)
+        if term.what.startswith(("sensing memory", "moving obstacles"))
+    }
+
+
+def test_sensing_and_moving_obstacles_are_estimated_only_when_on(
+    compose_config: Callable[..., Config],
+) -> None:
+    """Off (full knowledge, static obstacles) they cost nothing; a vehicle's own memory holds
+    (vehicles x obstacles x D) estimates, a shared one (obstacles x D); the track holds
+    (max_steps x obstacles x D) centres."""
+    swarm = ("scenario=swarm", "scenario.layout.n_vehicles=10000", "scenario.obstacles.count=500")
+    assert world_bytes(compose_config(*swarm)) == {}
+    own = compose_config(*swarm, "sensing=local", "sensing.memory=own")
+    shared = compose_config(*swarm, "sensing=local")
+    assert world_bytes(own) == {"scenario.layout.n_vehicles": 10000 * 500 * 2 * 96}
+    assert world_bytes(shared) == {"scenario.obstacles.count": 500 * 2 * 96}
+    moving = compose_config(
+        "scenario=moving", "scenario.max_steps=1000000", "scenario.obstacles.count=500"
+    )
+    assert world_bytes(moving) == {"scenario.max_steps": 1000000 * (500 * 2 * 8 + 144)}
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        (
+            (
+                "scenario=swarm",
+                "scenario.layout.n_vehicles=200000",
+                "scenario.obstacles.count=500",
+                "sensing=local",
+                "sensing.memory=own",
+                "record.metrics=false",
+            ),
+            "scenario.layout.n_vehicles",
+        ),
+        (
+            ("scenario=moving", "scenario.max_steps=2000000000", "record.metrics=false"),
+            "scenario.max_steps",
+        ),
+    ],
+)
+def test_sensing_memory_and_a_long_track_are_refused_by_their_key(
+    compose_config: Callable[..., Config], overrides: tuple[str, ...], key: str
+) -> None:
+    """Each is the run's largest term here; the refusal names the key that drives it."""
+    config = compose_config(*overrides)
+    assert estimate(config)[0].what.startswith(("sensing memory", "moving obstacles"))
+    with pytest.raises(UserError, match=rf"^{key}: this run needs about"):
+        check_memory(config, available=4 * GB)
+
+
+def test_the_world_terms_err_high_on_measured_runs(compose_config: Callable[..., Config]) -> None:
+    """Measured peak RSS (/usr/bin/time): 20000 vehicles with their own memory of 100 obstacles
+    (position noise, 3 steps) peaked 262 MiB above the same run with full knowledge; 4 vehicles
+    among 1000 moving obstacles for 20000 steps, 304 MiB above the same run static."""
+    swarm = ("scenario=swarm", "scenario.layout.n_vehicles=20000", "scenario.obstacles.count=100")
+    own = compose_config(*swarm, "sensing=local", "sensing.memory=own")
+    assert world_bytes(own)["scenario.layout.n_vehicles"] > 262 * 2**20
+    long_run = (
+        "scenario.obstacles.count=1000",
+        "scenario.obstacles.width_range=[0.1,0.2]",
+        "scenario.obstacles.gap=0.05",
+        "scenario.goal_tolerance=null",
+        "scenario.max_steps=20000",
+        "record.map_cells=20",
+    )
+    moving = compose_config("scenario=moving", *long_run)
+    assert world_bytes(moving)["scenario.max_steps"] > 304 * 2**20
