@@ -73,8 +73,11 @@ def start(
     run_dir: Path | None = None,
     sweep_dir: Path | None = None,
     env: dict[str, str] | None = None,
+    new_session: bool = False,
 ) -> Process:
-    """Start the CLI without waiting for it (to interrupt it, or to run two at once)."""
+    """Start the CLI without waiting for it (to interrupt it, or to run two at once); with
+    `new_session`, as the leader of a process group of its own (for a signal to the group, as a
+    terminal's Ctrl-C is sent)."""
     return subprocess.Popen(
         command(*args, run_dir=run_dir, sweep_dir=sweep_dir),
         cwd=cwd,
@@ -82,6 +85,7 @@ def start(
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        start_new_session=new_session,
     )
 
 
@@ -101,11 +105,15 @@ def start_in_a_terminal(cwd: Path, *args: str, run_dir: Path | None = None) -> t
 
 
 def interrupt(
-    process: Process, timeout: float = 60, signum: int = signal.SIGINT
+    process: Process, timeout: float = 60, signum: int = signal.SIGINT, group: bool = False
 ) -> tuple[str, str]:
     """Ctrl-C (SIGINT), or `signum`, to a started command: its (stdout, stderr) once it has
-    ended."""
-    process.send_signal(signum)
+    ended. With `group`, to its process group (it must lead one: start(new_session=True)), as a
+    terminal sends Ctrl-C."""
+    if group:
+        os.killpg(process.pid, signum)
+    else:
+        process.send_signal(signum)
     try:
         return process.communicate(timeout=timeout)
     finally:
@@ -200,10 +208,15 @@ class Cli:
         return self("-m", *args, sweep_dir=sweep_dir, timeout=timeout)
 
     def start(
-        self, *args: str, run_dir: Path | None = RUN, sweep_dir: Path | None = SWEEP
+        self,
+        *args: str,
+        run_dir: Path | None = RUN,
+        sweep_dir: Path | None = SWEEP,
+        new_session: bool = False,
     ) -> Process:
         """`python -m troop.run *args`, started and left running."""
-        return start(self.cwd, *args, **self.folders(run_dir, sweep_dir), env=self.env)
+        folders = self.folders(run_dir, sweep_dir)
+        return start(self.cwd, *args, **folders, env=self.env, new_session=new_session)
 
     def stage(self, name: str, *args: str | Path, timeout: float = 120) -> Result:
         """`python -m pipelines.<name> *args`."""

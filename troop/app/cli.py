@@ -92,7 +92,8 @@ def entry() -> None:
     try:
         check_arguments(sys.argv[1:])
         main()
-    except KeyboardInterrupt as error:  # outside a run: between a sweep's jobs, or after the run
+    except KeyboardInterrupt as caught:  # outside a run: between a sweep's jobs, or after the run
+        error = signals.as_raised(caught)
         code = signals.exit_status(error)
         if SweepCallbacks.sweep_dir is None:  # a single run that had ended: run.json is written
             fail(

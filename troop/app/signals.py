@@ -12,7 +12,9 @@ send) and SIGHUP (the terminal went away). All three are handled alike:
   with 128 + the signal's number (`exit_status`: 130, 143, 129).
 - A process with worker processes (a joblib sweep's) passes the signal on to them and waits for
   them to finish their files before it stops itself; a worker whose job was interrupted exits
-  (`end_worker`), one that is between jobs dies of the signal as it would have anyway.
+  (`end_worker`), one that is between jobs dies of the signal as it would have anyway. Workers
+  that are not its children (a local Ray's: troop.app.ray_local) are reached through
+  `OTHER_WORKERS`; such a worker, its job interrupted, waits for its sweep to shut it down.
 - During a recorder's write the three are held and delivered after it (`interrupts_held`): a
   write is never cut in half.
 """
@@ -26,7 +28,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
 from types import FrameType
 from typing import Any, NoReturn
@@ -34,6 +36,13 @@ from typing import Any, NoReturn
 HANDLED = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 WORKERS_SECONDS = 20.0  # how long a sweep waits for its workers to finish their files
 STARTING_MESSAGE = "troop: error: interrupted before the run started; no run.mcap written"
+WAITS_FOR_SHUTDOWN = "TROOP_WAIT_FOR_SHUTDOWN"  # set for a local Ray's workers (ray_local)
+
+# pass a signal on to workers that are not this process's children: each is called with the
+# signal and the monotonic deadline to finish by (troop.app.ray_local adds a local Ray's)
+OTHER_WORKERS: list[Callable[[int, float], None]] = []
+RAISED: list[KeyboardInterrupt] = []  # what `stop` raised, first to last
+UNBLOCKED: list[set[signal.Signals]] = []  # what `started` unblocked, until `end_job`
 
 
 class Interrupted(KeyboardInterrupt):
@@ -90,17 +99,28 @@ def quiet_until_started() -> None:
 def stop(signum: int, frame: FrameType | None) -> None:
     """The handler once a run or a sweep has started: pass the signal on, then raise."""
     pass_on(signum)
-    if signum == signal.SIGINT:
-        raise KeyboardInterrupt
-    raise Interrupted(signum)
+    error = KeyboardInterrupt() if signum == signal.SIGINT else Interrupted(signum)
+    RAISED.append(error)
+    raise error
+
+
+def as_raised(error: KeyboardInterrupt) -> KeyboardInterrupt:
+    """The interrupt as `stop` raised it: Ray's ray.get turns whatever a handler raised into a
+    plain KeyboardInterrupt, which would lose the signal (its name, its exit status)."""
+    if type(error) is KeyboardInterrupt and RAISED:
+        return RAISED[0]
+    return error
 
 
 def started() -> None:
     """From now on a signal raises KeyboardInterrupt (or Interrupted), which finishes what was
-    opened."""
+    opened. One that this thread blocks is unblocked until `end_job` (a Ray worker blocks
+    SIGINT: its sweep's Ctrl-C, passed on, would never arrive)."""
     if on_main_thread():
         for signum in HANDLED:
             signal.signal(signum, stop)
+        blocked = signal.pthread_sigmask(signal.SIG_UNBLOCK, HANDLED)
+        UNBLOCKED.append({signum for signum in HANDLED if signum in blocked})
 
 
 def pass_on(signum: int, timeout: float = WORKERS_SECONDS) -> None:
@@ -113,13 +133,24 @@ def pass_on(signum: int, timeout: float = WORKERS_SECONDS) -> None:
             with suppress(ProcessLookupError):
                 os.kill(worker.pid, signum)
     deadline = time.monotonic() + timeout
+    for others in OTHER_WORKERS:
+        others(signum, deadline)
     for worker in workers:
         worker.join(max(0.0, deadline - time.monotonic()))
 
 
 def in_worker() -> bool:
-    """Whether this is a worker process of a local pool (joblib's loky workers)."""
-    return multiprocessing.parent_process() is not None
+    """Whether this is a worker process that its sweep stops: one of a local pool (joblib's loky
+    workers) or of a local Ray that troop started (`waits_for_shutdown`)."""
+    return multiprocessing.parent_process() is not None or waits_for_shutdown()
+
+
+def waits_for_shutdown() -> bool:
+    """Whether this is a worker of a local Ray that troop started (troop.app.ray_local sets
+    WAITS_FOR_SHUTDOWN for them): its job interrupted, it waits until its sweep shuts that Ray
+    down. Exiting would have Ray retry the job (in a new worker, clearing the folder just
+    finished) and going back to Ray would start the sweep's next job on it."""
+    return bool(os.environ.get(WAITS_FOR_SHUTDOWN)) and "ray" in sys.modules
 
 
 @contextmanager
@@ -142,21 +173,29 @@ def restore(previous: dict[signal.Signals, Any]) -> None:
 
 
 def end_job() -> None:
-    """After a sweep job in a worker process: between jobs a signal ends the worker as it did
-    before troop's handlers (its sweep is stopping)."""
-    if on_main_thread() and in_worker():
+    """After a sweep job in a local pool's worker process: between jobs a signal ends the worker
+    as it did before troop's handlers (its sweep is stopping). What `started` unblocked is
+    blocked again (in a Ray worker, which keeps troop's handlers)."""
+    if not on_main_thread():
+        return
+    if multiprocessing.parent_process() is not None:
         for signum in HANDLED:
             signal.signal(signum, signal.SIG_DFL)
+    while UNBLOCKED:
+        signal.pthread_sigmask(signal.SIG_BLOCK, UNBLOCKED.pop())
 
 
 def end_worker(message: str, code: int) -> NoReturn:
-    """A worker whose job was interrupted: say so and exit, its sweep is stopping."""
+    """A worker whose job was interrupted: say so and exit (a local Ray's worker: wait to be shut
+    down), its sweep is stopping."""
     for signum in HANDLED:
         signal.signal(signum, signal.SIG_IGN)
     sys.stdout.flush()
     sys.stderr.flush()
     os.write(sys.stderr.fileno(), f"{message}\n".encode())  # one write: workers share stderr
     logging.shutdown()  # the job's run.log
+    while waits_for_shutdown():  # its CPU stays taken: Ray starts no other job on it
+        time.sleep(60)
     os._exit(code)
 
 

@@ -26,10 +26,10 @@ from hydra import compose
 from hydra._internal.utils import get_args_parser
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+from omegaconf import DictConfig, OmegaConf
 
 from pipelines.integrity import read_recorded, unverified
-from troop.app import signals
+from troop.app import ray_local, signals
 from troop.atomic import write_json
 from troop.config.rules import safe_name
 from troop.errors import ConfigError
@@ -128,20 +128,46 @@ def job_state(folder: Path, config_digest: str) -> str:
     return "incomplete" if leftovers else "new"
 
 
+LOCK = ".lock"
+
+
 @contextmanager
 def job_lock(folder: Path) -> Iterator[bool]:
     """Hold an exclusive lock on a job's folder (`.lock`), or yield False if another process
-    holds it. The lock goes with the process, so a crashed job never leaves it behind."""
-    with (folder / ".lock").open("a") as handle:
+    holds it. The lock goes with the process, so a crashed job never leaves it behind. While it
+    is held the file names the process that holds it (`running_jobs`)."""
+    with (folder / LOCK).open("a") as handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             yield False
             return
         try:
+            handle.truncate(0)
+            handle.write(f"{os.getpid()}\n")
+            handle.flush()
             yield True
         finally:
+            handle.truncate(0)
             fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def running_jobs(sweep_dir: Path) -> set[int]:
+    """The processes that run a job of the sweep in `sweep_dir` now: each held lock's pid."""
+    pids = set()
+    for lock in sweep_dir.glob(f"*/{LOCK}"):
+        try:
+            with lock.open() as handle:
+                try:
+                    fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
+                except BlockingIOError:  # held: by the pid it names (once it has written it)
+                    holder = handle.read().strip()
+                    pids.update([int(holder)] if holder.isdigit() else [])
+                else:
+                    fcntl.flock(handle, fcntl.LOCK_UN)
+        except OSError:
+            continue
+    return pids
 
 
 def clear_outputs(folder: Path) -> None:
@@ -190,28 +216,6 @@ def refuse_changed_config(folder: Path, config_name: str | None, composed: dict[
             sys.exit(2)
 
 
-RAY_LOCAL_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"  # "0": a local Ray binds 127.0.0.1 only
-
-
-def local_ray_on_loopback(config: DictConfig) -> None:
-    """A local Ray started by the Ray launcher listens on 127.0.0.1 only.
-
-    Without an address (hydra.launcher.ray.init.address or RAY_ADDRESS) the launcher starts a
-    local Ray: troop asks for a new one ("local", not a cluster found on this machine) and sets
-    RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 (unless set), with which Ray takes 127.0.0.1 as the
-    node's address and binds its servers (GCS, raylet, workers, agents, dashboard) to it.
-    """
-    target = str(OmegaConf.select(config, "hydra.launcher._target_", default=""))
-    init = OmegaConf.select(config, "hydra.launcher.ray.init", default=None)
-    if not target.endswith(".RayLauncher") or not isinstance(init, DictConfig):
-        return
-    if init.get("address") is not None or os.environ.get("RAY_ADDRESS"):
-        return  # the user asked for a cluster
-    with read_write(init), open_dict(init):
-        init.address = "local"
-    os.environ.setdefault(RAY_LOCAL_ONLY, "0")
-
-
 class SweepCallbacks(Callback):
     """Refuse a used run folder; describe a sweep before it starts, aggregate it when it ends."""
 
@@ -257,10 +261,10 @@ class SweepCallbacks(Callback):
         composed[json.dumps(sorted(overrides))] = COMPOSED[-1]
         about = {"argv": sys.argv, "overrides": overrides, "jobs": jobs}
         write_json(folder / SWEEP, {**about, "composed": composed})
-        local_ray_on_loopback(config)
+        ray_local.start(config, lambda: running_jobs(folder))  # a local Ray: troop starts it
         SweepCallbacks.sweep_dir = folder
         SweepCallbacks.started_ns = time.time_ns()
-        signals.started()  # a signal ends the sweep cleanly (and reaches joblib's workers)
+        signals.started()  # a signal ends the sweep cleanly (and reaches its workers)
         print(f"sweep {folder}: {jobs} jobs", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
@@ -269,7 +273,9 @@ class SweepCallbacks(Callback):
 
 def finish_sweep(failures_exit: bool = True) -> None:
     """Aggregate the sweep this process ran (also when Hydra stopped early) into its tables and
-    one figure; exit 1 when a run failed (unless the sweep is already exiting)."""
+    one figure; exit 1 when a run failed (unless the sweep is already exiting). A local Ray
+    that troop started is shut down first: no job of it can still be running then."""
+    ray_local.shutdown()
     folder, SweepCallbacks.sweep_dir = SweepCallbacks.sweep_dir, None
     started, SweepCallbacks.started_ns = SweepCallbacks.started_ns, 0
     if folder is None:

@@ -90,3 +90,31 @@ def test_the_handlers_are_back_after_a_held_block(handlers: None) -> None:
         signal.raise_signal(signal.SIGTERM)
         signal.raise_signal(signal.SIGHUP)  # the first one held is the one delivered
     assert raised.value.signum == signal.SIGTERM
+
+
+def test_a_plain_keyboard_interrupt_is_taken_as_the_signal_raised(
+    handlers: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ray's ray.get raises a plain KeyboardInterrupt whatever the handler raised: the exit
+    status and the message still name the signal."""
+    monkeypatch.setattr(signals, "RAISED", [])
+    plain = KeyboardInterrupt()
+    assert signals.as_raised(plain) is plain  # no signal came: a plain Ctrl-C
+    with pytest.raises(signals.Interrupted) as raised:
+        signal.raise_signal(signal.SIGTERM)
+    assert signals.as_raised(plain) is raised.value
+    assert signals.exit_status(signals.as_raised(plain)) == 143
+    assert signals.named(signals.as_raised(plain)) == " (SIGTERM)"
+
+
+def test_a_blocked_signal_is_unblocked_for_the_job(handlers: None) -> None:
+    """A Ray worker blocks SIGINT: troop unblocks it while a job runs (a Ctrl-C passed on must
+    arrive) and blocks it again after the job."""
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGINT])
+    try:
+        signals.started()
+        assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+        signals.end_job()
+        assert signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
