@@ -1,4 +1,5 @@
-"""Drawing shared by the figures: the map backdrop, obstacles, goals, vehicles, legends.
+"""Drawing shared by the figures: the map backdrop, obstacles, goals, vehicles, paths, legends
+and the step each vehicle arrived.
 
 matplotlib's object API (`Figure`, no pyplot): no display, no global state.
 """
@@ -16,6 +17,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from matplotlib.patheffects import withStroke
 
+from pipelines.colour_scales import LINEAR, ColourScale, colour_bar
+from pipelines.metrics import arrival_steps
 from pipelines.read import RunLog
 from troop.atomic import write_atomically
 from troop.log_contract import group_colour as group_rgb
@@ -26,6 +29,7 @@ TRACE_SIZE = (8.0, 4.5)
 XY = ("x$_1$ (distance units)", "x$_2$ (distance units)")
 ITERATION = "iteration k (steps)"
 LINESTYLES = ("-", "--", ":", "-.")
+ARRIVAL: dict[str, Any] = {"color": "red", "linestyle": "--", "linewidth": 1.5}  # arrival marks
 
 
 def group_colour(group: int) -> tuple[float, float, float, float]:
@@ -44,23 +48,48 @@ def new_figure(size: tuple[float, float] = MAP_SIZE) -> Figure:
     return Figure(figsize=size, layout="constrained")
 
 
+def workspace_frame(ax: Axes, log: RunLog) -> None:
+    """Workspace coordinates on `ax`: its bounds, equal aspect, y up, the axis labels."""
+    (x0, y0), (x1, y1) = log.world["workspace"]
+    ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel=XY[0], ylabel=XY[1])
+
+
 def map_axes(
-    fig: Figure, log: RunLog, field: np.ndarray, label: str, cmap: str, title: str
+    fig: Figure,
+    log: RunLog,
+    field: np.ndarray,
+    label: str,
+    cmap: str,
+    title: str,
+    scale: ColourScale = LINEAR,
 ) -> Axes:
     """The map background: `field` (rows, cols; row 0 at the lowest y) over the workspace, with its
-    colour bar; equal aspect, y up."""
+    colour bar in `scale`; equal aspect, y up."""
     ax = fig.add_subplot()
     (x0, y0), (x1, y1) = log.world["workspace"]
     if field.size:
-        image = ax.imshow(field, origin="lower", extent=(x0, x1, y0, y1), cmap=cmap)
-        fig.colorbar(image, ax=ax, label=label, shrink=0.9)
-    ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel=XY[0], ylabel=XY[1], title=title)
+        extent = (x0, x1, y0, y1)
+        image = ax.imshow(field, origin="lower", extent=extent, cmap=cmap, norm=scale.norm)
+        colour_bar(fig, image, ax, label, scale, shrink=0.9)
+    workspace_frame(ax, log)
+    ax.set_title(title)
     return ax
 
 
 def grey_map_axes(fig: Figure, log: RunLog, title: str) -> Axes:
     """The obstacle map in grey: the backdrop of the figures that draw vehicles over it."""
     return map_axes(fig, log, log.obstacle_map, "M$_p$ (cost)", "Greys", title)
+
+
+def draw_contours(ax: Axes, log: RunLog, field: np.ndarray, colour: str) -> None:
+    """Ten iso-lines of `field` (rows, cols; row 0 at the lowest y) over the workspace; none for a
+    constant field."""
+    if not field.size or field.min() == field.max():
+        return
+    (x0, y0), (x1, y1) = log.world["workspace"]
+    extent = (x0, x1, y0, y1)
+    style: dict[str, Any] = {"colors": colour, "linewidths": 0.5, "alpha": 0.6}
+    ax.contour(field, levels=10, origin="lower", extent=extent, **style)
 
 
 def draw_obstacles(ax: Axes, log: RunLog, ink: str) -> None:
@@ -124,6 +153,43 @@ def draw_vehicles(
             label=f"group {g} ({len(members)})" if label else None,
             **style,
         )
+
+
+def path_lines(positions: np.ndarray) -> np.ndarray:
+    """(K+1, m, 2) -> (m (K+2), 2): every vehicle's path, separated by NaN rows (one line)."""
+    paths = np.swapaxes(positions, 0, 1)
+    gaps = np.full((paths.shape[0], 1, 2), np.nan)
+    return np.concatenate([paths, gaps], axis=1).reshape(-1, 2)
+
+
+def draw_paths(ax: Axes, log: RunLog, last: int) -> None:
+    """Every vehicle's path over poses 0..last, one line per group in its colour (thinner and
+    fainter for a swarm)."""
+    scale = min(1.0, np.sqrt(10 / log.n_vehicles))
+    for g, members in groups(log):
+        ax.plot(
+            *path_lines(log.positions[: last + 1, members]).T,
+            color=group_colour(g),
+            linewidth=1.4 * max(scale, 0.4),
+            alpha=max(scale, 0.35),
+            label=f"group {g} ({len(members)})",
+        )
+
+
+def arrivals(log: RunLog) -> np.ndarray:
+    """(m,) the pose k at which each vehicle arrived (first within goal tolerance; the metrics'
+    definition), -1 if it did not or the run has no tolerance."""
+    distance = np.linalg.norm(log.positions - log.targets[None], axis=-1)
+    return arrival_steps(distance, log.world["goal_tolerance"])
+
+
+def mark_arrival(ax: Axes, k: int, vertical: bool = True) -> None:
+    """The iteration k at which a vehicle arrived, as a red dashed line across `ax` (vertical
+    for an iteration axis along x, horizontal along y); nothing when it did not arrive (k < 0)."""
+    if k < 0:
+        return
+    line = ax.axvline if vertical else ax.axhline
+    line(k, label="arrival", **ARRIVAL)
 
 
 def legend_entry(ax: Axes, label: str, **style: Any) -> None:

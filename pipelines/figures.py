@@ -7,23 +7,29 @@ r"""Figures of a run, from its log: the figures of section 5 of Sanyal et al. (2
 | file | paper | what it shows |
 |---|---|---|
 | `fig2_start.png` | Fig. 2 | the vehicles at their starts, coloured by group, and their goals |
-| `fig3_obstacles.png` | Fig. 3 | the obstacle function M_p (the logged grid), centres and cores |
+| `fig3_obstacles.png` | Fig. 3 | the obstacle function M_p (log colour scale), centres, cores |
 | `fig4_goal_<g>.png` | Figs. 4/5 | the goal function w2 g of goal g, one file per goal |
-| `fig6_paths.png` | Figs. 6/9 | the traced paths over the obstacle map, starts, ends and goals |
-| `fig7_goal_term.png` | Fig. 7 | the goal term w2 g of the chosen direction per iteration |
+| `fig6_online.png` | Fig. 6 | the online tracing: paths and vehicles at four poses k |
+| `fig7_goal_vectors.png` | Fig. 7 | the goal vectors w2 g(X_s(theta_m)), one line per iteration |
 | `fig8_composite.png` | Fig. 8 | the composite cost vectors per iteration, choices marked |
+| `fig9_paths.png` | Fig. 9 | the final paths over the obstacle map, starts, ends, goals |
 
+Figs. 7 and 8 show the first four cost vehicles, one panel each, with the pose k at which each
+arrived (first within its goal tolerance) marked on the iteration axis: Fig. 8's x axis, Fig. 7's
+iteration colour bar (and the vector it holds from then on, dashed). A colour scale that is not
+linear or is clipped says so on its colour bar ("M$_p$ (cost, log scale, clipped below ...)").
 Maps are in workspace coordinates, y up, equal aspect. The goal function is recomputed from the
 metadata (`goal_cost`, `w_goal`, the goal point) on the obstacle map's grid.
 
 The sweep figure plots a metric of an aggregate table (one row per run; only rows with status
 `complete` count) against a swept parameter: a boolean metric as a rate with its 95% Wilson
-interval, a numeric one as a mean with its 95% t interval.
+interval, a numeric one as a mean with its 95% t interval; runs whose swept value is null
+(`sensing.range=null`) are a value of their own, drawn last.
 
 Drawn with matplotlib's object API (`Figure`, no pyplot): no display, no global state. Every file
 is written through a temporary file and `os.replace`. The figures themselves are in
-`pipelines.paper_figures` and `pipelines.sweep_figure`, their shared drawing in
-`pipelines.drawing`."""
+`pipelines.paper_figures`, `pipelines.cost_figures` and `pipelines.sweep_figure`, their shared
+drawing in `pipelines.drawing` and `pipelines.colour_scales`."""
 
 from __future__ import annotations
 

@@ -1,4 +1,6 @@
-"""The figures of section 5 of Sanyal et al. (2012), one function per figure, from a run's log.
+"""The figures of section 5 of Sanyal et al. (2012), one function per figure, from a run's log:
+the maps (Figs. 2-6 and 9) here, the cost vectors per iteration (Figs. 7, 8) in
+`pipelines.cost_figures`.
 
 Maps are in workspace coordinates, y up, equal aspect. The goal function is recomputed from the
 metadata (`goal_cost`, `w_goal`, the goal point) on the obstacle map's grid.
@@ -8,30 +10,29 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import partial
-from typing import Any
 
 import numpy as np
-from matplotlib.colors import PowerNorm
 from matplotlib.figure import Figure
 
+from pipelines.colour_scales import log_scale
+from pipelines.cost_figures import fig7_goal_vectors, fig8_composite
 from pipelines.drawing import (
-    ITERATION,
-    LINESTYLES,
-    TRACE_SIZE,
     add_legend,
+    arrivals,
+    draw_contours,
     draw_goals,
     draw_obstacles,
+    draw_paths,
     draw_vehicles,
-    emphasise,
     grey_map_axes,
-    group_colour,
-    groups,
     legend_entry,
     map_axes,
     new_figure,
-    no_data,
+    workspace_frame,
 )
 from pipelines.read import RunLog
+
+MAP_LOG_FLOOR = 1e-4  # Fig. 3's log scale spans 4 decades below the highest peak
 
 
 def fig2_start(log: RunLog) -> Figure:
@@ -72,6 +73,7 @@ def fig3_obstacles(log: RunLog) -> Figure:
         "M$_p$ (cost)",
         "viridis",
         f"Fig. 3: obstacle function M$_p$ ({combine})",
+        log_scale(log.obstacle_map, MAP_LOG_FLOOR),
     )
     draw_obstacles(ax, log, ink="white")
     add_legend(fig, ax, facecolor="0.6")
@@ -105,16 +107,7 @@ def fig4_goal(log: RunLog, goal: int) -> Figure:
         "cividis",
         f"Figs. 4/5: goal function of goal {goal} at ({point}), {kind}",
     )
-    (x0, y0), (x1, y1) = w["workspace"]
-    ax.contour(
-        field,
-        levels=10,
-        origin="lower",
-        extent=(x0, x1, y0, y1),
-        colors="white",
-        linewidths=0.5,
-        alpha=0.6,
-    )
+    draw_contours(ax, log, field, "white")
     ax.plot(
         *w["goals"][goal],
         "*",
@@ -128,28 +121,50 @@ def fig4_goal(log: RunLog, goal: int) -> Figure:
     return fig
 
 
-def path_lines(positions: np.ndarray) -> np.ndarray:
-    """(K+1, m, 2) -> (m (K+2), 2): every vehicle's path, separated by NaN rows (one line)."""
-    paths = np.swapaxes(positions, 0, 1)
-    gaps = np.full((paths.shape[0], 1, 2), np.nan)
-    return np.concatenate([paths, gaps], axis=1).reshape(-1, 2)
+def snapshot_poses(steps: int, panels: int) -> np.ndarray:
+    """The poses Fig. 6 shows: `panels` evenly spaced k up to K, the last one K (fewer, distinct,
+    for a run of fewer steps; [0] for K = 0)."""
+    return np.unique(np.ceil(np.linspace(0, steps, panels + 1)[1:]).astype(int))
 
 
-def fig6_paths(log: RunLog) -> Figure:
+def fig6_online(log: RunLog, panels: int = 4) -> Figure:
+    """The online tracing: the paths as traced so far and the vehicles at `panels` poses k."""
+    poses = snapshot_poses(log.steps, panels)
+    cols = min(len(poses), 2)
+    rows = -(-len(poses) // cols)
+    fig = new_figure((4.4 * cols + 0.4, 4.2 * rows + 1.4))
+    m = log.n_vehicles
+    fig.suptitle(f"Fig. 6: online tracing of the paths of {m} vehicle{'s' * (m != 1)}")
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    arrived_at, edge = arrivals(log), 0.5 if m <= 20 else 0
+    for ax, k in zip(axes, poses, strict=False):
+        draw_paths(ax, log, k)
+        draw_vehicles(ax, log, k, False, marker="o", mec="black", mew=edge)
+        draw_goals(ax, log)
+        draw_obstacles(ax, log, ink="black")
+        workspace_frame(ax, log)
+        title = f"k = {k}"
+        if log.world["goal_tolerance"] is not None:  # else arrival is not judged
+            title += f": {((arrived_at >= 0) & (arrived_at <= k)).sum()} of {m} arrived"
+        ax.set_title(title, fontsize=10)
+        ax.label_outer()
+    for ax in axes[len(poses) :]:
+        fig.delaxes(ax)
+    legend_entry(axes[0], "vehicle at k", marker="o", color="grey", markeredgecolor="black")
+    add_legend(fig, axes[0])
+    return fig
+
+
+def fig9_paths(log: RunLog) -> Figure:
+    """The final paths over the obstacle map (grey, with its iso-lines), the starts, the ends and
+    the goals."""
     fig = new_figure()
     m = log.n_vehicles
     ax = grey_map_axes(
-        fig, log, f"Figs. 6/9: paths of {m} vehicle{'s' * (m != 1)} over {log.steps} steps"
+        fig, log, f"Fig. 9: final paths of {m} vehicle{'s' * (m != 1)} over {log.steps} steps"
     )
-    scale = min(1.0, np.sqrt(10 / m))  # thinner and fainter lines for a swarm
-    for g, members in groups(log):
-        ax.plot(
-            *path_lines(log.positions[:, members]).T,
-            color=group_colour(g),
-            linewidth=1.4 * max(scale, 0.4),
-            alpha=max(scale, 0.35),
-            label=f"group {g} ({len(members)})",
-        )
+    draw_contours(ax, log, log.obstacle_map, "0.3")
+    draw_paths(ax, log, log.steps)
     draw_vehicles(ax, log, 0, label=False, marker="o", markerfacecolor="none")
     draw_vehicles(
         ax,
@@ -169,89 +184,14 @@ def fig6_paths(log: RunLog) -> Figure:
     return fig
 
 
-def chosen_term(log: RunLog, term: str) -> np.ndarray:
-    """(K, c): the logged term at the chosen direction of each step and cost vehicle."""
-    values = log.costs[term]
-    return np.take_along_axis(values, log.chosen[..., None], axis=2)[..., 0]
-
-
-def fig7_goal_term(log: RunLog) -> Figure:
-    fig = new_figure(TRACE_SIZE)
-    ax = fig.add_subplot()
-    ax.set(
-        xlabel=ITERATION,
-        ylabel="w$_2$ g at the chosen point (cost)",
-        title="Fig. 7: goal term of the chosen direction per iteration",
-    )
-    if log.costs["goal"].size == 0:
-        no_data(ax, "no cost vectors logged")
-        return fig
-    goal = chosen_term(log, "goal")
-    group = np.asarray(log.world["vehicle_group"])
-    per_vehicle = len(log.cost_vehicles) <= 12  # else thin lines, one legend entry per group
-    seen: dict[int, int] = {}
-    style: dict[str, Any]  # keyword arguments of Axes.plot
-    for j, vehicle in enumerate(log.cost_vehicles):
-        g = int(group[vehicle])
-        rank = seen[g] = seen.get(g, -1) + 1  # the vehicle's place among its group's lines
-        if per_vehicle:
-            style = {"label": f"vehicle {vehicle} (group {g})", "ls": LINESTYLES[rank % 4]}
-        else:
-            style = {"label": f"group {g}" if rank == 0 else None, "lw": 0.4, "alpha": 0.3}
-        ax.plot(goal[:, j], color=group_colour(g), **style)
-    ax.set_xlim(0, max(log.steps - 1, 1))
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    emphasise(ax.legend(ncols=2 if per_vehicle and len(log.cost_vehicles) > 4 else 1, fontsize=8))
-    return fig
-
-
-def fig8_composite(log: RunLog, panels: int = 4) -> Figure:
-    """Per cost vehicle (the first `panels`) a steps x directions heat map of the composite cost
-    above its minimum at that step (the goal distance, which falls over the run, would otherwise
-    swamp the shape of each vector), with the chosen direction marked."""
-    shown = log.cost_vehicles[:panels]
-    fig = new_figure((8.0, 1.0 + 2.2 * max(len(shown), 1)))
-    fig.suptitle("Fig. 8: composite cost vectors per iteration (above each step's minimum)")
-    composite = log.costs["composite"]
-    if composite.size == 0:
-        no_data(fig.add_subplot(), "no cost vectors logged")
-        return fig
-    relative = composite[:, : len(shown)] - composite[:, : len(shown)].min(axis=2, keepdims=True)
-    angles = np.degrees(np.asarray(log.world["contour_angles"]))
-    half = (angles[1] - angles[0]) / 2 if len(angles) > 1 else 180.0
-    extent = (-0.5, log.steps - 0.5, angles[0] - half, angles[-1] + half)
-    norm = PowerNorm(0.5, vmin=0.0, vmax=float(np.percentile(relative, 99.5)) or 1.0)
-    axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)[:, 0]
-    group = np.asarray(log.world["vehicle_group"])
-    for j, (ax, vehicle) in enumerate(zip(axes, shown, strict=True)):
-        image = ax.imshow(
-            relative[:, j].T,
-            origin="lower",
-            extent=extent,
-            aspect="auto",
-            cmap="magma",
-            norm=norm,
-            interpolation="nearest",
-        )
-        ax.plot(angles[log.chosen[:, j]], ".", color="cyan", markersize=1.5, label="chosen")
-        ax.set(ylabel="θ$_m$ (degrees)", yticks=np.arange(0, 361, 90), ylim=extent[2:])
-        ax.set_title(f"vehicle {vehicle} (group {group[vehicle]})", fontsize=9, loc="left")
-    axes[-1].set_xlabel(ITERATION)
-    axes[0].legend(
-        loc="lower right", bbox_to_anchor=(1, 1), fontsize=8, markerscale=6, frameon=False
-    )
-    fig.colorbar(image, ax=axes, label="composite minus step minimum (cost)", extend="max")
-    return fig
-
-
 def figure_makers(log: RunLog) -> list[tuple[str, Callable[[], Figure]]]:
     goals = [(f"fig4_goal_{g}", partial(fig4_goal, log, g)) for g in range(len(log.world["goals"]))]
     return [
         ("fig2_start", partial(fig2_start, log)),
         ("fig3_obstacles", partial(fig3_obstacles, log)),
         *goals,
-        ("fig6_paths", partial(fig6_paths, log)),
-        ("fig7_goal_term", partial(fig7_goal_term, log)),
+        ("fig6_online", partial(fig6_online, log)),
+        ("fig9_paths", partial(fig9_paths, log)),
+        ("fig7_goal_vectors", partial(fig7_goal_vectors, log)),
         ("fig8_composite", partial(fig8_composite, log)),
     ]

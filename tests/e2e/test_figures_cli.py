@@ -8,10 +8,13 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import pandas as pd
 import pytest
 from matplotlib.image import imread
 from support.cli import Cli, Result, troop
 from support.tables import sweep_table
+
+from pipelines.sweep_figure import complete_rows, summarise
 
 RUNS = {
     "two_groups": ("scenario=two_groups", "scenario.max_steps=40", "record.rrd=false"),
@@ -28,9 +31,10 @@ def expected_names(goals: int) -> set[str]:
         "fig2_start.png",
         "fig3_obstacles.png",
         *(f"fig4_goal_{g}.png" for g in range(goals)),
-        "fig6_paths.png",
-        "fig7_goal_term.png",
+        "fig6_online.png",
+        "fig7_goal_vectors.png",
         "fig8_composite.png",
+        "fig9_paths.png",
     }
 
 
@@ -174,6 +178,36 @@ def test_sweep_figure_cli(table: Path, cli: Cli) -> None:
     )
     assert result.returncode == 0, result.stderr
     assert_png(chosen)
+
+
+def test_a_sensing_sweep_draws_success_by_sensing_range(cli: Cli) -> None:
+    """The sweep's own figure is success against its swept dotted key, full knowledge (null)
+    included; the same figure by hand with --by sensing.range."""
+    folder = cli.sweep_dir
+    grid = ("scenario=unknown", "sensing.range=null,2", "seed=0", "scenario.max_steps=20")
+    result = cli.sweep(*grid, "record.rrd=false")
+    assert result.returncode == 0, result.stderr
+    assert "figures/success_by_sensing.range.png" in result.stdout
+    assert_png(folder / "figures" / "success_by_sensing.range.png")
+    table = pd.read_parquet(folder / "runs.parquet")
+    rows, boolean = complete_rows(table, "success", "sensing.range", folder)
+    summary = summarise(rows, "success", "sensing.range", boolean)
+    assert summary.index[0] == 2.0 and pd.isna(summary.index[1])  # null: a value of its own
+    assert summary["n"].tolist() == [1, 1]
+    by_hand = folder / "by_hand.png"
+    result = cli.stage(
+        "figures",
+        "--table",
+        folder / "runs.parquet",
+        "--metric",
+        "success",
+        "--by",
+        "sensing.range",
+        "--out",
+        by_hand,
+    )
+    assert result.returncode == 0, result.stderr
+    assert_png(by_hand)
 
 
 @pytest.mark.parametrize(

@@ -1,28 +1,33 @@
-"""pipelines.paper_figures: the figures of section 5 of Sanyal et al. (2012) drawn from real
-logs of in-process runs, checked artist by artist against the run itself (the costs the loop
-handed out, the scenario it ran): axes, labels, titles, images, lines, patches and legends.
-(The PNGs written by `python -m pipelines.figures` are end-to-end tests.)"""
+"""pipelines.paper_figures and pipelines.cost_figures: the figures of section 5 of Sanyal et al.
+(2012) drawn from real logs of in-process runs, checked artist by artist against the run itself
+(the costs and arrival flags the loop handed out, the scenario it ran): axes, labels, titles,
+colour scales, images, lines, patches and legends. (The PNGs written by `python -m
+pipelines.figures` are end-to-end tests.)"""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from matplotlib.axes import Axes
-from matplotlib.colors import to_rgba
+from matplotlib.collections import LineCollection
+from matplotlib.colors import LogNorm, PowerNorm, to_rgba
 from matplotlib.contour import ContourSet
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from support.runs import Run, composed, record
 
+from pipelines.cost_figures import fig7_goal_vectors, fig8_composite
 from pipelines.paper_figures import (
     fig2_start,
     fig3_obstacles,
     fig4_goal,
-    fig6_paths,
-    fig7_goal_term,
-    fig8_composite,
+    fig6_online,
+    fig9_paths,
     figure_makers,
+    snapshot_poses,
 )
 from pipelines.read import RunLog, read_run
 from troop.config.schema import ContourPlannerConfig, GoalCost
@@ -40,6 +45,7 @@ RUNS = {
         "record.costs.vehicles=all",
     ),
     "costless": ("scenario=passino", "scenario.max_steps=10", "record.costs.first=0"),
+    "arriving": ("scenario=two_groups", "seed=3", "scenario.max_steps=150"),  # 1 and 3 arrive
 }
 XY = ("x$_1$ (distance units)", "x$_2$ (distance units)")
 ITERATION = "iteration k (steps)"
@@ -139,6 +145,21 @@ def check_goals(ax: Axes, logged: Logged) -> None:
         assert [ring.center for ring in rings] == [tuple(goal) for goal in scenario.goals]
 
 
+def arrival_poses(logged: Logged) -> np.ndarray:
+    """(m,) the first pose at which the loop flagged each vehicle arrived, -1 if never."""
+    flags = logged.run.kept.arrived  # (K+1, m)
+    return np.where(flags.any(axis=0), flags.argmax(axis=0), -1)
+
+
+def arrival_lines(ax: Axes) -> list[Line2D]:
+    return [line for line in ax.lines if line.get_label() == "arrival"]
+
+
+def loop_costs(logged: Logged, term: str, vehicle: int) -> np.ndarray:
+    """(K, N) the term's vector of `vehicle` at every step, as the loop handed it out."""
+    return np.array([getattr(c, term)[vehicle] for c in logged.run.kept.costs], np.float32)
+
+
 def chosen_costs(logged: Logged, term: str) -> np.ndarray:
     """(K, c) the term at the chosen direction, from the costs the loop handed out."""
     vehicles = logged.log.cost_vehicles
@@ -213,10 +234,20 @@ def test_fig3_the_obstacle_function(logged: dict[str, Logged], name: str, combin
     run = logged[name]
     fig = fig3_obstacles(run.log)
     title = f"Fig. 3: obstacle function M$_p$ ({combine})"
-    ax = check_map_axes(fig, run, title, "M$_p$ (cost)")
+    values = run.run.header.obstacle_map.values
+    floor = 1e-4 * values.max()
+    colorbar = f"M$_p$ (cost, log scale, clipped below {floor:.2g})"
+    ax = check_map_axes(fig, run, title, colorbar)
     (image,) = ax.images
-    np.testing.assert_array_equal(image.get_array(), run.run.header.obstacle_map.values)
+    np.testing.assert_array_equal(image.get_array(), values)
     assert image.get_cmap().name == "viridis"
+    # the colours are logarithmic from the floor to the highest peak, and the bar says so
+    norm = image.norm
+    assert isinstance(norm, LogNorm) and norm.clip
+    assert (norm.vmin, norm.vmax) == pytest.approx((floor, values.max()))
+    bar = fig.axes[1]
+    assert bar.get_yscale() == "log"
+    assert image.colorbar is not None and image.colorbar.extend == "min"
     check_obstacles(ax, run)
     assert len(ax.lines) == 1 and len(ax.patches) == len(run.run.scenario.world.obstacles)
     assert legend_texts(fig) == ["core (1 v$_i$)", "obstacle centre"]
@@ -260,26 +291,95 @@ def test_fig4_the_goal_function(
     assert legend_texts(fig) == [f"goal {goal}"]
 
 
-# --- Figs. 6/9 ------------------------------------------------------------------------------
+# --- Fig. 6 ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("steps", "poses"),
+    [(220, [55, 110, 165, 220]), (6, [2, 3, 5, 6]), (2, [1, 2]), (0, [0])],
+)
+def test_fig6_shows_evenly_spaced_poses_ending_at_the_last(steps: int, poses: list[int]) -> None:
+    assert snapshot_poses(steps, 4).tolist() == poses
+
+
+@pytest.mark.parametrize(
+    ("name", "poses", "titles"),
+    [
+        (  # vehicle 3 arrives at 115, vehicle 1 at 148; 0 and 2 not within 150 steps
+            "arriving",
+            [38, 75, 113, 150],
+            [f"k = {k}: {n} of 4 arrived" for k, n in ((38, 0), (75, 0), (113, 0), (150, 2))],
+        ),
+        ("passino", [15, 30, 45, 60], ["k = 15", "k = 30", "k = 45", "k = 60"]),  # not judged
+        ("swarm", [2, 3, 5, 6], [f"k = {k}: 0 of 20 arrived" for k in (2, 3, 5, 6)]),
+    ],
+)
+def test_fig6_the_paths_as_traced_up_to_each_shown_pose(
+    logged: dict[str, Logged], name: str, poses: list[int], titles: list[str]
+) -> None:
+    run = logged[name]
+    fig = fig6_online(run.log)
+    m = run.run.scenario.n_vehicles
+    assert fig.get_suptitle() == (
+        f"Fig. 6: online tracing of the paths of {m} vehicle{'s' * (m != 1)}"
+    )
+    assert len(fig.axes) == 4  # no colour bar: the tracing has no backdrop
+    assert [ax.get_title() for ax in fig.axes] == titles
+    positions = run.run.kept.positions  # (K+1, m, 2) what the loop handed out
+    workspace = run.run.scenario.world.workspace
+    for ax, k in zip(fig.axes, poses, strict=True):
+        assert len(ax.images) == 0
+        assert ax.get_xlim() == pytest.approx((workspace.lower[0], workspace.upper[0]))
+        assert ax.get_aspect() == 1.0
+        paths = labelled(ax, "group ")
+        assert len(paths) == len(run.groups)
+        for line, (g, members) in zip(paths, run.groups, strict=True):
+            assert to_rgba(line.get_color())[:3] == pytest.approx(rgba(g)[:3])
+            points = xy(line).reshape(len(members), k + 2, 2)  # poses 0..k, then a NaN row
+            np.testing.assert_allclose(
+                points[:, :-1], np.swapaxes(positions[: k + 1, members], 0, 1)
+            )
+        marks = [line for line in unlabelled(ax) if line.get_marker() == "o"]
+        for mark, (_, members) in zip(marks, run.groups, strict=True):
+            np.testing.assert_allclose(xy(mark), positions[k, members])
+        check_goals(ax, run)
+        check_obstacles(ax, run)
+    assert [ax.get_xlabel() for ax in fig.axes] == ["", "", XY[0], XY[0]]  # outer labels only
+    assert [ax.get_ylabel() for ax in fig.axes] == [XY[1], "", XY[1], ""]
+    assert legend_texts(fig)[-1] == "vehicle at k"
+
+
+def test_fig6_of_a_single_step_is_one_panel(logged: dict[str, Logged]) -> None:
+    swarm = logged["swarm"]
+    short = replace(swarm.log, positions=swarm.log.positions[:2], headings=swarm.log.headings[:2])
+    fig = fig6_online(short)
+    (ax,) = fig.axes
+    assert ax.get_title() == "k = 1: 0 of 20 arrived"
+
+
+# --- Fig. 9 ---------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize(
     ("name", "title", "entries"),
     [
-        ("two_groups", "paths of 4 vehicles over 40 steps", ["group 0 (2)", "group 1 (2)"]),
-        ("passino", "paths of 1 vehicle over 60 steps", ["group 0 (1)"]),
-        ("swarm", "paths of 20 vehicles over 6 steps", [f"group {g} (5)" for g in range(4)]),
+        ("two_groups", "4 vehicles over 40 steps", ["group 0 (2)", "group 1 (2)"]),
+        ("passino", "1 vehicle over 60 steps", ["group 0 (1)"]),
+        ("swarm", "20 vehicles over 6 steps", [f"group {g} (5)" for g in range(4)]),
     ],
 )
-def test_fig6_one_path_line_per_group(
+def test_fig9_one_path_line_per_group_over_the_obstacle_map(
     logged: dict[str, Logged], name: str, title: str, entries: list[str]
 ) -> None:
     run = logged[name]
-    fig = fig6_paths(run.log)
-    ax = check_map_axes(fig, run, f"Figs. 6/9: {title}", "M$_p$ (cost)")
+    fig = fig9_paths(run.log)
+    ax = check_map_axes(fig, run, f"Fig. 9: final paths of {title}", "M$_p$ (cost)")
+    assert ax.images[0].get_cmap().name == "Greys"
+    (contours,) = ax.collections  # the obstacle map's iso-lines
+    assert isinstance(contours, ContourSet) and len(contours.levels) > 2
     paths = labelled(ax, "group ")
     assert [p.get_label() for p in paths] == entries  # one line per group
-    positions = run.run.kept.positions  # (K+1, m, 2) what the loop handed out
+    positions = run.run.kept.positions
     for line, (g, members) in zip(paths, run.groups, strict=True):
         assert to_rgba(line.get_color())[:3] == pytest.approx(rgba(g)[:3])
         points = xy(line).reshape(len(members), len(positions) + 1, 2)  # NaN row between paths
@@ -302,53 +402,85 @@ def test_fig6_one_path_line_per_group(
 # --- Fig. 7 ---------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["two_groups", "passino"])
-def test_fig7_one_line_per_cost_vehicle(logged: dict[str, Logged], name: str) -> None:
-    run = logged[name]
-    fig = fig7_goal_term(run.log)
-    (ax,) = fig.axes
-    assert ax.get_title() == "Fig. 7: goal term of the chosen direction per iteration"
-    assert ax.get_xlabel() == ITERATION
-    assert ax.get_ylabel() == "w$_2$ g at the chosen point (cost)"
-    vehicles = run.log.cost_vehicles
-    assert vehicles.tolist() == list(range(run.run.scenario.n_vehicles))
-    assert len(ax.lines) == len(vehicles)
-    goal = chosen_costs(run, "goal")  # (K, c)
-    K = run.run.tally.steps
-    group = run.run.scenario.vehicle_group
-    for j, (line, vehicle) in enumerate(zip(ax.lines, vehicles, strict=True)):
-        assert line.get_label() == f"vehicle {vehicle} (group {group[vehicle]})"
-        assert to_rgba(line.get_color()) == pytest.approx(rgba(group[vehicle]))
-        np.testing.assert_array_equal(line.get_xdata(), np.arange(K))
-        np.testing.assert_array_equal(line.get_ydata(), goal[:, j])
-    # the vehicles of one group are told apart by their line styles
-    for _, members in run.groups:
-        styles = [ax.lines[i].get_linestyle() for i in members]
-        assert len(set(styles)) == len(styles)
-    assert ax.get_xlim() == pytest.approx((0, K - 1))
-    assert ax.get_ylim()[0] == 0
-    legend = ax.get_legend()
-    assert [t.get_text() for t in legend.get_texts()] == [line.get_label() for line in ax.lines]
+def panel_axes(fig: Figure) -> tuple[list[Axes], list[Axes]]:
+    """The panels and the colour bars of a figure of vehicle panels."""
+    panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    bars = [ax for ax in fig.axes if ax.get_label() == "<colorbar>"]
+    return panels, bars
 
 
-def test_fig7_of_many_cost_vehicles_has_one_legend_entry_per_group(
-    logged: dict[str, Logged],
+@pytest.mark.parametrize(
+    ("name", "titles"),
+    [
+        (
+            "arriving",
+            [
+                "vehicle 0 (group 0), not arrived",
+                "vehicle 1 (group 0), arrived at k = 148",
+                "vehicle 2 (group 1), not arrived",
+                "vehicle 3 (group 1), arrived at k = 115",
+            ],
+        ),
+        ("passino", ["vehicle 0 (group 0), no goal tolerance: arrival not judged"]),
+    ],
+)
+def test_fig7_every_iterations_logged_goal_vector_coloured_by_iteration(
+    logged: dict[str, Logged], name: str, titles: list[str]
 ) -> None:
+    run = logged[name]
+    fig = fig7_goal_vectors(run.log)
+    assert fig.get_suptitle() == (
+        "Fig. 7: goal vectors w$_2$ g over the contour, one line per iteration"
+    )
+    panels, bars = panel_axes(fig)
+    assert [ax.get_title(loc="left") for ax in panels] == titles
+    K = run.run.tally.steps
+    degrees = np.degrees(run.run.header.contour.angles)
+    arrived_at = arrival_poses(run)
+    for j, (ax, bar) in enumerate(zip(panels, bars, strict=True)):
+        vehicle = int(run.log.cost_vehicles[j])
+        assert vehicle == j and ax.get_ylabel() == "w$_2$ g (cost)"
+        (lines,) = ax.collections
+        assert isinstance(lines, LineCollection)
+        goal = loop_costs(run, "goal", vehicle)  # (K, N)
+        segments = np.array(lines.get_segments())  # (K, N, 2): (theta_m, w2 g) per iteration
+        assert segments.shape == (K, len(degrees), 2)
+        np.testing.assert_allclose(segments[..., 0], np.broadcast_to(degrees, (K, len(degrees))))
+        np.testing.assert_array_equal(segments[..., 1], goal)
+        np.testing.assert_array_equal(lines.get_array(), np.arange(K))  # coloured by k
+        assert (lines.norm.vmin, lines.norm.vmax) == (0, K)
+        assert bar.get_ylabel() == ITERATION
+        # the arrival: a line at its pose on the colour bar, its vector then drawn dashed
+        k = int(arrived_at[vehicle])
+        marks, curves = arrival_lines(bar), arrival_lines(ax)
+        if k < 0:
+            assert marks == curves == []
+            continue
+        ((mark,),) = [marks]
+        assert mark.get_ydata() == pytest.approx([k, k])
+        (curve,) = curves
+        np.testing.assert_allclose(curve.get_xdata(), degrees)
+        np.testing.assert_array_equal(curve.get_ydata(), goal[k])
+        assert curve.get_linestyle() == "--"
+    assert panels[-1].get_xlabel() == "contour point X$_s$ at θ$_m$ (degrees)"
+
+
+def test_fig7_draws_the_first_four_cost_vehicles(logged: dict[str, Logged]) -> None:
     swarm = logged["swarm"]
-    fig = fig7_goal_term(swarm.log)
-    (ax,) = fig.axes
-    assert len(swarm.log.cost_vehicles) == 20 and len(ax.lines) == 20
-    goal = chosen_costs(swarm, "goal")
-    for j, line in enumerate(ax.lines):
-        np.testing.assert_array_equal(line.get_ydata(), goal[:, j])
-    texts = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert texts == ["group 0", "group 1", "group 2", "group 3"]
+    panels, bars = panel_axes(fig7_goal_vectors(swarm.log))
+    assert len(swarm.log.cost_vehicles) == 20 and len(panels) == len(bars) == 4
+    for j, ax in enumerate(panels):
+        (lines,) = ax.collections
+        segments = np.array(lines.get_segments())
+        np.testing.assert_array_equal(segments[..., 1], loop_costs(swarm, "goal", j))
 
 
 # --- Fig. 8 ---------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("name", "panels"), [("two_groups", 4), ("passino", 1), ("swarm", 4)])
+@pytest.mark.parametrize(
+    ("name", "panels"), [("arriving", 4), ("two_groups", 4), ("passino", 1), ("swarm", 4)]
+)
 def test_fig8_one_image_per_panel(logged: dict[str, Logged], name: str, panels: int) -> None:
     run = logged[name]
     fig = fig8_composite(run.log)
@@ -357,27 +489,53 @@ def test_fig8_one_image_per_panel(logged: dict[str, Logged], name: str, panels: 
     )
     *axes, bar = fig.axes
     assert len(axes) == panels  # the first four cost vehicles at most
-    assert bar.get_ylabel() == "composite minus step minimum (cost)"
     K, n = run.run.tally.steps, len(run.run.header.contour.angles)
     degrees = np.degrees(run.run.header.contour.angles)
     group = run.run.scenario.vehicle_group
+    arrived_at = arrival_poses(run)
+    shown = []
     for j, ax in enumerate(axes):
         vehicle = int(run.log.cost_vehicles[j])
-        assert ax.get_title(loc="left") == f"vehicle {vehicle} (group {group[vehicle]})"
+        assert ax.get_title(loc="left").startswith(f"vehicle {vehicle} (group {group[vehicle]}), ")
         assert ax.get_ylabel() == "θ$_m$ (degrees)"
         (image,) = ax.images
-        composite = np.array([c.composite[vehicle] for c in run.run.kept.costs], np.float32)
+        composite = loop_costs(run, "composite", vehicle)
         relative = composite - composite.min(axis=1, keepdims=True)  # (K, N)
+        shown.append(relative)
         assert image.get_array().shape == (n, K)
         np.testing.assert_allclose(image.get_array(), relative.T, rtol=1e-6)
-        (chosen,) = ax.lines
+        chosen = [line for line in ax.lines if line.get_label() == "chosen"]
+        (chosen,) = chosen
         picks = [c.chosen[vehicle] for c in run.run.kept.costs]
         np.testing.assert_array_equal(chosen.get_xdata(), np.arange(K))
         np.testing.assert_allclose(chosen.get_ydata(), degrees[picks])
         x0, x1, _, _ = image.get_extent()
         assert (x0, x1) == (-0.5, K - 0.5)
+        assert ax.get_xlim() == (-0.5, K + 0.5)  # to the final pose, where one may arrive
+        # the arrival: a vertical line at the pose the loop flagged it arrived
+        k = int(arrived_at[vehicle])
+        marks = arrival_lines(ax)
+        assert [mark.get_xdata() for mark in marks] == ([[k, k]] if k >= 0 else [])
     assert [ax.get_xlabel() for ax in axes] == [""] * (panels - 1) + [ITERATION]
-    assert [t.get_text() for t in axes[0].get_legend().get_texts()] == ["chosen"]
+    arrival = ["arrival"] if (arrived_at[run.log.cost_vehicles[:panels]] >= 0).any() else []
+    assert [t.get_text() for t in axes[0].get_legend().get_texts()] == ["chosen", *arrival]
+    # a square-root colour scale up to the 99.5th percentile, and the bar says so
+    top = np.percentile(np.stack(shown, axis=1), 99.5)
+    norm = axes[0].images[0].norm
+    assert isinstance(norm, PowerNorm) and norm.gamma == 0.5
+    assert (norm.vmin, norm.vmax) == pytest.approx((0.0, top))
+    assert bar.get_ylabel() == (
+        "composite minus step minimum (cost, power 0.5 scale, clipped above "
+        f"{top:.2g}, the 99.5th percentile)"
+    )
+
+
+def test_fig8_marks_the_arrivals_of_the_run_at_their_poses(logged: dict[str, Logged]) -> None:
+    """Checked against hand values: in this run vehicle 3 arrives at 115, vehicle 1 at 148."""
+    arriving = logged["arriving"]
+    axes = fig8_composite(arriving.log).axes[:4]
+    marks = [[line.get_xdata()[0] for line in arrival_lines(ax)] for ax in axes]
+    assert marks == [[], [148], [], [115]]
 
 
 # --- without cost vectors -------------------------------------------------------------------
@@ -386,10 +544,10 @@ def test_fig8_one_image_per_panel(logged: dict[str, Logged], name: str, panels: 
 def test_figs7_and_8_say_so_when_no_cost_vectors_were_logged(logged: dict[str, Logged]) -> None:
     costless = logged["costless"]
     assert costless.log.cost_vehicles.tolist() == []
-    for fig in (fig7_goal_term(costless.log), fig8_composite(costless.log)):
+    for fig in (fig7_goal_vectors(costless.log), fig8_composite(costless.log)):
         texts = [t.get_text() for ax in fig.axes for t in ax.texts]
         assert texts == ["no cost vectors logged"]
-        assert all(len(ax.lines) == len(ax.images) == 0 for ax in fig.axes)
+        assert all(len(ax.lines) == len(ax.images) == len(ax.collections) == 0 for ax in fig.axes)
 
 
 def test_the_makers_are_one_per_figure_and_one_fig4_per_goal(logged: dict[str, Logged]) -> None:
@@ -399,13 +557,14 @@ def test_the_makers_are_one_per_figure_and_one_fig4_per_goal(logged: dict[str, L
         "fig3_obstacles",
         "fig4_goal_0",
         "fig4_goal_1",
-        "fig6_paths",
-        "fig7_goal_term",
+        "fig6_online",
+        "fig9_paths",
+        "fig7_goal_vectors",
         "fig8_composite",
     ]
     assert [name for name, _ in figure_makers(logged["passino"].log)][2:4] == [
         "fig4_goal_0",
-        "fig6_paths",
+        "fig6_online",
     ]
 
 

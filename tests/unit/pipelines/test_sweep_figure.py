@@ -176,3 +176,27 @@ def test_sweep_figure_of_many_values_keeps_the_default_ticks() -> None:
     np.testing.assert_array_equal(low, y)  # one run per value: no interval, a zero-length bar
     np.testing.assert_array_equal(high, y)
     assert not any("n=" in tick for tick in ticks(ax))  # 20 values: no per-value counts
+
+
+def test_sweep_figure_counts_a_null_value_as_a_value_of_its_own() -> None:
+    """A sensing sweep against full knowledge (`sensing.range=null,2,4`): the null runs are a
+    point of their own, drawn last, the numbers side by side before it."""
+    by = "sensing.range"
+    table = pd.DataFrame(
+        {
+            "status": ["complete"] * 7 + ["failed"],
+            by: [None, None, 2.0, 2.0, 4.0, 4.0, 4.0, None],
+            "success": [True, True, False, True, True, True, True, None],
+        }
+    )
+    rows, boolean = complete_rows(table, "success", by, Path("t"))
+    assert len(rows) == 7  # the complete null runs stay
+    fig = sweep_figure(rows, "success", by, boolean, "7 complete runs")
+    (ax,) = fig.axes
+    x, y, low, high = errorbars(ax)
+    assert x.tolist() == [0.0, 1.0, 2.0]
+    assert y.tolist() == [0.5, 1.0, 1.0]
+    expected = [by_hand_wilson(0.5, 2), by_hand_wilson(1.0, 3), by_hand_wilson(1.0, 2)]
+    np.testing.assert_allclose(np.column_stack([low, high]), expected)
+    assert ticks(ax) == ["2\nn=2", "4\nn=3", "null\nn=2"]
+    assert ax.get_xlabel() == "sensing.range (n = runs per value)"
