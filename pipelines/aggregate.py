@@ -47,6 +47,8 @@ NUMERIC = (
     "steps_in_core",
     "mean_heading_change",
     "stuck",
+    "obstacles_discovered",
+    "steps_incomplete_map",
     "planner_ms_per_step",
 )
 RATES = ("success", "all_arrived")
@@ -102,7 +104,8 @@ def lookup(config: dict[str, Any], key: str) -> Any:
 
 
 def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
-    """One run's metrics (fresh or recomputed), or its failure; swept values from its config."""
+    """One run's metrics (fresh or recomputed), or its failure; swept values from its config,
+    lists (the discovery steps) as JSON text."""
     row: dict[str, Any] = {"run": str(folder)}
     failure = read_failure(folder)
     if failure is not None:
@@ -116,6 +119,7 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
         return {**row, **swept, "status": "failed", "reason": reason, "verified": False}
     config = summary.pop("config")
     summary.pop("inputs", None)
+    summary = {k: json.dumps(v) if isinstance(v, list) else v for k, v in summary.items()}
     values = {key: swept_value(lookup(config, key), swept[key]) for key in swept}
     return {**row, **values, **summary, **row, "verified": verified}  # its folder now, if moved
 

@@ -63,10 +63,11 @@ def grey_map_axes(fig: Figure, log: RunLog, title: str) -> Axes:
     return map_axes(fig, log, log.obstacle_map, "M$_p$ (cost)", "Greys", title)
 
 
-def draw_obstacles(ax: Axes, log: RunLog, ink: str) -> None:
+def draw_obstacles(ax: Axes, log: RunLog, ink: str, centres: np.ndarray | None = None) -> None:
     """Obstacle centres (white + edged in black, seen on any background) and cores (dashed
-    circles of radius core_radius v_i, in `ink`)."""
-    centres = log.world_array("obstacle_centres").reshape(-1, 2)
+    circles of radius core_radius v_i, in `ink`), at `centres` (n, 2) (default: at pose 0)."""
+    if centres is None:
+        centres = log.world_array("obstacle_centres").reshape(-1, 2)
     core = log.world["core_radius"]
     widths = log.world_array("obstacle_widths")
     for i, (centre, width) in enumerate(zip(centres, widths, strict=True)):
@@ -124,6 +125,14 @@ def draw_vehicles(
             label=f"group {g} ({len(members)})" if label else None,
             **style,
         )
+
+
+def polylines(points: np.ndarray) -> np.ndarray:
+    """(K+1, p, 2) p paths over K+1 poses -> (p (K+2), 2): one line, the paths separated by NaN
+    rows (one plot call for any number of paths)."""
+    paths = np.swapaxes(points, 0, 1)
+    gaps = np.full((paths.shape[0], 1, 2), np.nan)
+    return np.concatenate([paths, gaps], axis=1).reshape(-1, 2)
 
 
 def legend_entry(ax: Axes, label: str, **style: Any) -> None:

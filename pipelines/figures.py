@@ -35,6 +35,7 @@ from pipelines.drawing import save
 from pipelines.paper_figures import figure_makers
 from pipelines.read import LogError, each_run, read_run
 from pipelines.sweep_figure import TableError, table_figure
+from pipelines.world_figures import world_figure_makers
 
 
 def run_figures(path: str | Path) -> list[Path]:
@@ -42,7 +43,7 @@ def run_figures(path: str | Path) -> list[Path]:
     log = read_run(path)
     folder = log.path.parent / "figures"
     try:
-        makers = figure_makers(log)
+        makers = [*figure_makers(log), *world_figure_makers(log)]
         written = []
         for name, make in makers:
             save(make(), folder / f"{name}.png")

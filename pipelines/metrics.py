@@ -6,8 +6,19 @@ Definitions (README, "Metrics"): a vehicle arrives at the first pose within the 
 its path length is the sum of its step lengths, its path ratio (arrived vehicles only) that over
 the straight line from the start to the edge of the goal's tolerance disc; separations are to the
 nearest other vehicle at each pose; clearances are distances to obstacle centres in units of their
-widths; a vehicle is stuck when it has not arrived and got less than `stuck_progress` closer to
-its goal over the last `stuck_window` steps (the potential field's local minimum).
+widths, each obstacle where it is at that pose (moving obstacles: `/world/obstacle_poses`).
+
+A vehicle is stuck (the potential field's local minimum) when it is away from its goal and got
+less than `stuck_progress` closer to it over the last `stuck_window` steps. Away: not arrived,
+with a goal tolerance; without one (`passino`), farther from the goal than lambda_i (1 + f) at
+every pose of the window (lambda_i its step, f the perturbation's fraction, 0 when it is off).
+That is how near the planner's own steps bring a vehicle: within lambda_i of the goal, a whole
+step toward the cheapest contour point overshoots, so at its goal a vehicle dithers within one
+step (and the perturbation) of it, and comes that near at some pose of any window.
+
+With sensing (`/vehicles/sensing`): an obstacle is discovered at the first pose at which some
+vehicle senses it (M_l, eq. 13); a vehicle plans with an incomplete map at a step before its
+arrival at which it knows fewer than all the obstacles.
 
 `metrics.json` records the digests of the files it was computed from (`inputs`: run.mcap and
 timing.json). `cached_metrics` reuses it only when it is whole (every field, of its type, this
@@ -45,7 +56,7 @@ from troop.log_contract import (
 
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
-VERSION = 1  # bump when a definition changes: aggregate recomputes older metrics.json files
+VERSION = 2  # bump when a definition changes: aggregate recomputes older metrics.json files
 SLACK = 1e-9  # the safe-distance shift leaves pairs at safe_distance up to rounding
 
 
@@ -72,10 +83,11 @@ def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
 
 
 def clearance(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """(K+1, m, 2) -> (K+1, m) distance to the nearest obstacle centre, in its widths v_i."""
-    if len(centres) == 0:
+    """(K+1, m, 2) positions, (K+1, n, 2) centres at each pose -> (K+1, m) distance to the
+    nearest obstacle centre, in its widths v_i."""
+    if centres.shape[1] == 0:
         return np.full(positions.shape[:2], np.inf)
-    gap = positions[:, :, None, :] - centres[None, None, :, :]
+    gap = positions[:, :, None, :] - centres[:, None, :, :]
     return (np.linalg.norm(gap, axis=-1) / widths).min(axis=-1)
 
 
@@ -87,15 +99,57 @@ def heading_change(headings: np.ndarray, moving_steps: np.ndarray) -> np.ndarray
         return np.where(counted, turn, 0.0).sum(axis=0) / moving_steps
 
 
-def stuck(distance: np.ndarray, arrived: np.ndarray, rule: StuckRule) -> np.ndarray:
-    """(K+1, m) distances -> (m,) not arrived and < rule.progress closer over the last window.
+def step_reach(log: RunLog) -> np.ndarray:
+    """(m,) lambda_i (1 + f): how near its goal a vehicle's own steps bring it (f: the
+    perturbation's fraction, 0 when it is off or not logged)."""
+    perturbation = log.config.get("planner", {}).get("perturbation", {})
+    fraction = perturbation.get("fraction", 0.0) if perturbation.get("enabled") else 0.0
+    return log.world_array("vehicle_step") * (1.0 + fraction)
+
+
+def stuck(
+    distance: np.ndarray, arrived: np.ndarray, reach: np.ndarray | None, rule: StuckRule
+) -> np.ndarray:
+    """(K+1, m) distances -> (m,) away from the goal and < rule.progress closer over the last
+    window. Away: not `arrived` with a goal tolerance (reach None); without one, farther than
+    `reach` (m,) at every pose of the window.
 
     A run shorter than the window says nothing: no vehicle is stuck in it.
     """
     if len(distance) - 1 < rule.window:
         return np.zeros(distance.shape[1], dtype=bool)
-    progress = distance[-1 - rule.window] - distance[-1]
-    return ~arrived & (progress < rule.progress)
+    window = distance[-1 - rule.window :]
+    away = ~arrived if reach is None else (window > reach).all(axis=0)
+    return away & (window[0] - window[-1] < rule.progress)
+
+
+def sensing_columns(log: RunLog, planned_steps: np.ndarray) -> dict[str, Any]:
+    """Per vehicle: the obstacles it sensed itself, the first pose it sensed each (-1: never),
+    and its steps planned with an incomplete map (of its first `planned_steps` (m,) steps)."""
+    m, sensing = log.n_vehicles, log.sensing
+    if sensing is None:  # full knowledge: every obstacle known at every step, none sensed
+        return {
+            "obstacles_sensed": np.full(m, np.nan),
+            "first_sensed": [None] * m,
+            "steps_incomplete_map": np.zeros(m, dtype=int),
+        }
+    first = sensing.first_sensed  # (m, n)
+    n = sensing.known.shape[2]
+    incomplete = sensing.known[:-1].sum(axis=2) < n  # (K, m)
+    planned = np.arange(log.steps)[:, None] < planned_steps[None, :]
+    return {
+        "obstacles_sensed": (first >= 0).sum(axis=1),
+        "first_sensed": first.tolist(),
+        "steps_incomplete_map": (incomplete & planned).sum(axis=0),
+    }
+
+
+def discovery_steps(log: RunLog) -> list[int | None] | None:
+    """Per obstacle, the first pose at which any vehicle sensed it (None: never); None without
+    sensing."""
+    if log.sensing is None:
+        return None
+    return [k if k >= 0 else None for k in log.sensing.discovered.tolist()]
 
 
 def vehicle_table(log: RunLog, rule: StuckRule) -> pd.DataFrame:
@@ -108,9 +162,8 @@ def vehicle_table(log: RunLog, rule: StuckRule) -> pd.DataFrame:
     path = np.linalg.norm(np.diff(p, axis=0), axis=-1).sum(axis=0)
     straight = np.maximum(distance[0] - (w["goal_tolerance"] or 0.0), 0.0)
     nearest = nearest_neighbour(p)
-    clear = clearance(
-        p, log.world_array("obstacle_centres").reshape(-1, 2), log.world_array("obstacle_widths")
-    )
+    clear = clearance(p, log.true_centres, log.world_array("obstacle_widths"))
+    reach = None if w["goal_tolerance"] is not None else step_reach(log)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(arrived & (straight > 0), path / straight, np.nan)
     return pd.DataFrame(
@@ -130,7 +183,8 @@ def vehicle_table(log: RunLog, rule: StuckRule) -> pd.DataFrame:
             "min_clearance": finite_or_nan(clear.min(axis=0)),
             "steps_in_core": (clear < w["core_radius"]).sum(axis=0),
             "mean_heading_change": heading_change(log.headings, moving),
-            "stuck": stuck(distance, arrived, rule) & (w["goal_tolerance"] is not None),
+            "stuck": stuck(distance, arrived, reach, rule),
+            **sensing_columns(log, moving),
         }
     )
 
@@ -146,6 +200,7 @@ def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[st
     timing = log.timing or {}
     planner_ms = timing.get("planner_ms_per_step")
     arrivals = vehicles["steps_to_arrive"]
+    discovered = discovery_steps(log)
     return {
         "metrics_version": VERSION,
         "run": str(log.path.parent),
@@ -172,6 +227,12 @@ def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[st
         "steps_in_core": int(vehicles["steps_in_core"].sum()),
         "mean_heading_change": none_if_nan(vehicles["mean_heading_change"].mean()),
         "stuck": int(vehicles["stuck"].sum()),
+        "n_obstacles": len(log.world["obstacle_weights"]),
+        "obstacles_discovered": None
+        if discovered is None
+        else sum(k is not None for k in discovered),
+        "obstacle_discovery_steps": discovered,
+        "steps_incomplete_map": int(vehicles["steps_incomplete_map"].sum()),
         "stuck_window": rule.window,
         "stuck_progress": rule.progress,
         "planner_ms_per_step": planner_ms if is_number(planner_ms) else None,
@@ -203,6 +264,11 @@ def is_object(value: Any) -> bool:
     return isinstance(value, dict)
 
 
+def is_steps(value: Any) -> bool:
+    """A list of poses (counts), None where there is none."""
+    return isinstance(value, list) and all(optional(is_count)(v) for v in value)
+
+
 FIELDS: dict[str, Callable[[Any], bool]] = {  # metrics.json: each field and the check of its type
     "metrics_version": is_count,
     "run": is_text,
@@ -225,6 +291,10 @@ FIELDS: dict[str, Callable[[Any], bool]] = {  # metrics.json: each field and the
     "steps_in_core": is_count,
     "mean_heading_change": optional(is_number),
     "stuck": is_count,
+    "n_obstacles": is_count,
+    "obstacles_discovered": optional(is_count),
+    "obstacle_discovery_steps": optional(is_steps),
+    "steps_incomplete_map": is_count,
     "stuck_window": is_count,
     "stuck_progress": is_number,
     "planner_ms_per_step": optional(is_number),

@@ -34,15 +34,21 @@ from troop.log_contract import (
     COSTS,
     INCOMPLETE,
     LOG_FILE,
+    MASK_BIT_ORDER,
     OBSTACLE_MAP,
+    OBSTACLE_POSES,
     POSES,
+    SENSING,
     STATUS,
     TERMS,
     TIMING_FILE,
     WORLD,
+    WORLD_MOTION,
+    WORLD_SENSING,
 )
 
 MAGIC = b"\x89MCAP0\r\n"
+READ_TOPICS = (POSES, COSTS, OBSTACLE_MAP, OBSTACLE_POSES, SENSING)
 
 
 class LogError(Exception):
@@ -55,6 +61,28 @@ class IncompleteLog(LogError):
     """The log of a run that stopped before its first pose: readable, but no step to read."""
 
     status = INCOMPLETE
+
+
+@dataclass(frozen=True)
+class SensingLog:
+    """What the troop sensed at poses k = 0..K (`/vehicles/sensing`)."""
+
+    in_range: np.ndarray  # (K+1, m, n) bool M_l (eq. 13): vehicle i senses obstacle j
+    known: np.ndarray  # (K+1, m, n) bool: vehicle i plans with obstacle j
+    centres: np.ndarray  # (K+1, c, n, 2) the cost vehicles' estimates (NaN where not known)
+    widths: np.ndarray  # (K+1, c, n) the widths they plan with (NaN where not known)
+
+    @property
+    def first_sensed(self) -> np.ndarray:
+        """(m, n) the first pose at which vehicle i sensed obstacle j, -1 if never."""
+        seen = self.in_range.any(axis=0)
+        return np.where(seen, self.in_range.argmax(axis=0), -1)
+
+    @property
+    def discovered(self) -> np.ndarray:
+        """(n,) the first pose at which any vehicle sensed obstacle j, -1 if never."""
+        sensed = self.in_range.any(axis=1)  # (K+1, n)
+        return np.where(sensed.any(axis=0), sensed.argmax(axis=0), -1)
 
 
 @dataclass(frozen=True)
@@ -71,6 +99,8 @@ class RunLog:
     chosen: np.ndarray  # (K, c) chosen direction index
     obstacle_map: np.ndarray  # (rows, cols) M_p, row 0 at the lowest y
     timing: dict[str, Any] | None  # timing.json beside the log, if there is one
+    obstacle_poses: np.ndarray | None = None  # (K+1, n, 2) true centres per pose; None: static
+    sensing: SensingLog | None = None  # None: full knowledge
 
     @property
     def complete(self) -> bool:
@@ -92,6 +122,14 @@ class RunLog:
 
     def world_array(self, key: str) -> np.ndarray:
         return np.asarray(self.world[key], dtype=float)
+
+    @property
+    def true_centres(self) -> np.ndarray:
+        """(K+1, n, 2) every obstacle's true centre at each pose (static: the same at each)."""
+        if self.obstacle_poses is not None:
+            return self.obstacle_poses
+        centres = self.world_array("obstacle_centres").reshape(-1, 2)
+        return np.broadcast_to(centres, (len(self.positions), *centres.shape))
 
 
 def read_run(path: str | Path) -> RunLog:
@@ -143,7 +181,7 @@ def decode(path: Path, file: Any) -> RunLog:
     }
     if WORLD not in metadata:
         raise LogError(f"{path}: not a troop run log (no {WORLD} metadata)")
-    messages = reader.iter_decoded_messages(topics=[POSES, COSTS, OBSTACLE_MAP])
+    messages = reader.iter_decoded_messages(topics=list(READ_TOPICS))
     return run_log(
         path, metadata, ((channel.topic, message) for _, channel, _, message in messages)
     )
@@ -156,20 +194,16 @@ def run_log(
     salvaged: str | None = None,
 ) -> RunLog:
     """The RunLog of decoded (topic, message) pairs; `salvaged` says where a cut log ended."""
-    poses, costs, grid = [], [], None
+    found: dict[str, list[Any]] = {topic: [] for topic in READ_TOPICS}
     for topic, message in messages:
-        if topic == POSES:
-            poses.append(message)
-        elif topic == COSTS:
-            costs.append(message)
-        elif topic == OBSTACLE_MAP:
-            grid = message
+        found[topic].append(message)
+    poses, grids = found[POSES], found[OBSTACLE_MAP]
+    costs = found[COSTS][: len(poses)]  # a chunk may end between a pose and its costs
     if salvaged is not None:
         if not poses:
             raise LogError(f"{path}: truncated before the first step: nothing to salvage")
         k = len(poses) - 1
         status = {"status": INCOMPLETE, "reason": f"truncated at step {k} (salvaged {k} steps)"}
-        costs = costs[: len(poses)]  # a chunk may end between a pose and its costs
     else:
         status = metadata.get(STATUS, {"status": INCOMPLETE, "reason": f"no {STATUS}"})
     if not poses:
@@ -190,8 +224,10 @@ def run_log(
         cost_vehicles=vehicles,
         costs=terms,
         chosen=chosen,
-        obstacle_map=grid_array(grid),
+        obstacle_map=grid_array(grids[0] if grids else None),
         timing=read_timing(path.parent / TIMING_FILE),
+        obstacle_poses=obstacle_pose_array(path, metadata[WORLD], found[OBSTACLE_POSES], poses),
+        sensing=sensing_log(path, metadata[WORLD], found[SENSING], poses),
     )
 
 
@@ -263,7 +299,7 @@ def salvaged_log(path: Path, found: Salvage) -> RunLog:
     """The RunLog of a salvaged log: incomplete, `truncated at step K (salvaged K steps)`."""
     factory = DecoderFactory()
     decoders: dict[int, Callable[[bytes], Any] | None] = {}
-    wanted = {POSES, COSTS, OBSTACLE_MAP}
+    wanted = set(READ_TOPICS)
 
     def messages() -> Iterator[tuple[str, Any]]:
         for message in found.messages:
@@ -312,6 +348,54 @@ def cost_arrays(
         [v.chosen for message in messages for v in message.vehicles], dtype=np.intp
     ).reshape(shape[:2])
     return vehicles, terms, chosen
+
+
+def per_pose(path: Path, topic: str, messages: list[Any], poses: list[Any]) -> list[Any]:
+    """One message of `topic` per pose: they are written before their pose, so a log cut short
+    may hold one more (dropped). Raises LogError when a pose lacks its message."""
+    if len(messages) < len(poses):
+        raise LogError(f"{path}: {len(messages)} {topic} messages for {len(poses)} poses")
+    return messages[: len(poses)]
+
+
+def obstacle_pose_array(
+    path: Path, world: dict[str, Any], messages: list[Any], poses: list[Any]
+) -> np.ndarray | None:
+    """(K+1, n, 2) the obstacles' true centres per pose, when they move (None when static)."""
+    if WORLD_MOTION not in world:
+        return None
+    centres = [
+        (p.position.x, p.position.y)
+        for message in per_pose(path, OBSTACLE_POSES, messages, poses)
+        for p in message.poses
+    ]
+    return np.array(centres, dtype=float).reshape(len(poses), len(world["obstacle_weights"]), 2)
+
+
+def unpacked(data: bytes, m: int, n: int) -> np.ndarray:
+    """Row-major packed bits (log contract: MASK_BIT_ORDER) -> (m, n) bool."""
+    bits = np.unpackbits(np.frombuffer(data, np.uint8), count=m * n, bitorder=MASK_BIT_ORDER)
+    return bits.reshape(m, n).astype(bool)
+
+
+def sensing_log(
+    path: Path, world: dict[str, Any], messages: list[Any], poses: list[Any]
+) -> SensingLog | None:
+    """troop.Sensing messages -> SensingLog (None when sensing is full)."""
+    if WORLD_SENSING not in world:
+        return None
+    messages = per_pose(path, SENSING, messages, poses)
+    m, n = world["n_vehicles"], len(world["obstacle_weights"])
+    c = len(messages[0].estimates)
+    estimates = np.array(  # (K+1, c, 3, n): x, y, width of each cost vehicle's obstacles
+        [[(e.x, e.y, e.width) for e in message.estimates] for message in messages], float
+    ).reshape(len(messages), c, 3, n)
+    return SensingLog(
+        in_range=np.stack([unpacked(message.in_range, m, n) for message in messages]),
+        known=np.stack([unpacked(message.known, m, n) for message in messages]),
+        centres=np.moveaxis(estimates[:, :, :2], 2, 3),
+        widths=estimates[:, :, 2],
+    )
 
 
 def grid_array(grid: Any) -> np.ndarray:

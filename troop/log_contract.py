@@ -7,6 +7,8 @@ without depending on each other. Change a name here and both sides change togeth
 
 from __future__ import annotations
 
+from typing import Literal
+
 # --- the run folder ---------------------------------------------------------------------------
 LOG_FILE = "run.mcap"  # the log: the source of truth for everything downstream
 RECORDING_FILE = "run.rrd"  # the Rerun recording
@@ -38,6 +40,8 @@ COSTS = "/vehicles/costs"  # troop.CostVectors, one per step k = 0..K-1
 OBSTACLE_MAP = "/world/obstacle_map"  # foxglove.Grid, once
 GOALS = "/world/goals"  # foxglove.SceneUpdate, once
 OBSTACLES = "/world/obstacles"  # foxglove.SceneUpdate, once
+OBSTACLE_POSES = "/world/obstacle_poses"  # foxglove.PosesInFrame per pose k = 0..K, when moving
+SENSING = "/vehicles/sensing"  # troop.Sensing per pose k = 0..K, when sensing is not full
 FRAME = "world"  # the frame id of every message
 EPOCH_NS = 946_684_800 * 10**9  # 2000-01-01T00:00:00Z: log time of step 0 (then + k dt)
 MAP_FIELD = "M_p"  # the Grid's one FLOAT32 field: eq. (12) over the workspace, row 0 lowest y
@@ -54,9 +58,36 @@ VEHICLE_COSTS_FIELDS = {  # the terms: repeated float (length N); chosen, vehicl
     "vehicle": 7,
 }
 
+# --- what the troop sensed (troop.Sensing), one message per pose ------------------------------
+SENSING_MESSAGE = "troop.Sensing"
+SENSING_MESSAGE_FIELDS = {  # n_vehicles m, n_obstacles n: uint32; in_range, known: bytes
+    "timestamp": 1,
+    "step": 2,
+    "n_vehicles": 3,
+    "n_obstacles": 4,
+    "in_range": 5,  # M_l (eq. 13): vehicle i senses obstacle j at pose k
+    "known": 6,  # vehicle i plans with obstacle j at pose k
+    "estimates": 7,  # one OBSTACLE_ESTIMATES entry per cost vehicle (troop.world cost_vehicles)
+}
+# in_range and known are (m, n) bool masks, row-major (vehicle by vehicle), 8 entries a byte,
+# the first in the lowest bit: numpy.packbits(mask, bitorder=MASK_BIT_ORDER), the last byte
+# padded with zeros; numpy.unpackbits(data, count=m * n, bitorder=MASK_BIT_ORDER) reads one.
+MASK_BIT_ORDER: Literal["little"] = "little"
+OBSTACLE_ESTIMATES = "troop.ObstacleEstimates"  # what one cost vehicle planned with at pose k
+OBSTACLE_ESTIMATES_FIELDS = {  # vehicle: fixed32; x, y, width: repeated double, length n
+    "vehicle": 1,
+    "x": 2,  # the estimated centre of each obstacle (NaN where the vehicle does not know it)
+    "y": 3,
+    "width": 4,  # its width as planned: v_i, widened by the estimate's uncertainty
+}
+
 # --- metadata records (one JSON text per key) -------------------------------------------------
 WORLD = "troop.world"  # everything needed to recompute every logged cost from the file alone
 CONFIG = "troop.config"  # the resolved config without Hydra's section, one key per entry
+WORLD_MOTION = "obstacle_motion"  # troop.world key, only when obstacles move: MOTION_FIELDS
+MOTION_FIELDS = ("kind", "speed_range", "prediction")  # constant_velocity or random_walk, ...
+WORLD_SENSING = "sensing"  # troop.world key, only when sensing is not full: SENSING_FIELDS
+SENSING_FIELDS = ("range", "memory", "neighbour_range", "position_noise", "widening")
 STATUS = "troop.status"  # STATUS_FIELDS
 STATUS_FIELDS = ("status", "steps", "reason")  # COMPLETE or INCOMPLETE, K, why it ended
 

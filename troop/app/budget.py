@@ -33,6 +33,8 @@ PER_RECORDED_VEHICLE = 256 * 2**10  # Rerun: the entities and views of a cost ve
 PER_BUFFERED_VALUE = 8  # Rerun: a cost value held until its block is sent (float32, copied)
 PER_LOGGED_VALUE = 16  # metrics: a logged cost value read back (float32, decoded)
 PER_LOGGED_POSE = 64  # metrics: a logged pose read back
+PER_SENSED_PAIR = 4  # metrics: a (vehicle, obstacle) entry of the two sensing masks, stacked
+PER_ESTIMATE = 48  # metrics: a cost vehicle's estimate of an obstacle (x, y, width) read back
 
 
 @dataclass(frozen=True)
@@ -116,6 +118,14 @@ def estimate(config: Config) -> list[Term]:
                 (steps, vehicles),
             ),
         ]
+        if not config.sensing.full:
+            terms.append(
+                Term(
+                    f"metrics: {m} vehicles sensing {n} obstacles x {steps[1]} steps",
+                    steps[1] * n * (m * PER_SENSED_PAIR + c * PER_ESTIMATE),
+                    (steps, vehicles, obstacles),
+                )
+            )
     return sorted(terms, key=lambda term: term.bytes, reverse=True)
 
 

@@ -43,6 +43,7 @@ def make_header(
         config=resolved,
         cost_vehicles=cost_vehicles(config.record.costs, scenario.n_vehicles),
         recording_id=rid,
+        sensing=None if config.sensing.full else config.sensing,
     )
 
 

@@ -12,6 +12,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from troop.config.schema import SensingConfig
 from troop.core.planners.base import Contour
 from troop.core.scenario import Scenario
 from troop.core.state import StepRecord
@@ -37,6 +38,7 @@ class RunHeader:
     config: dict[str, Any]  # the resolved config (without Hydra's section), as logged
     cost_vehicles: np.ndarray  # (c,) ascending: the vehicles whose cost vectors are recorded
     recording_id: str  # names the run in a viewer: same config and seed, same id
+    sensing: SensingConfig | None = None  # what each vehicle senses; None: full knowledge
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """The messages and metadata of `run.mcap`, built from the run's header and its steps.
 
-Poses and cost vectors are encoded as numpy blocks (`wire`): one call per step, not per vehicle.
+Poses, cost vectors and sensing are encoded as numpy blocks (`wire`): one call per step, not per
+vehicle.
 """
 
 from __future__ import annotations
@@ -20,18 +21,24 @@ from foxglove_schemas_protobuf.Vector2_pb2 import Vector2
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.timestamp_pb2 import Timestamp
 
+from troop.core.sensing import KnownObstacles
 from troop.core.state import StepRecord
 from troop.log_contract import (
     COST_MESSAGE_FIELDS,
     EPOCH_NS,
     FRAME,
     MAP_FIELD,
+    MASK_BIT_ORDER,
+    OBSTACLE_ESTIMATES_FIELDS,
+    SENSING_MESSAGE_FIELDS,
     TERMS,
     VEHICLE_COSTS_FIELDS,
+    WORLD_MOTION,
+    WORLD_SENSING,
     group_colour,
 )
 from troop.record.mcap import wire
-from troop.record.mcap.schema import CostVectors
+from troop.record.mcap.schema import CostVectors, Sensing
 from troop.record.recorder import ObstacleMap, RunHeader
 
 
@@ -58,8 +65,32 @@ def world_metadata(header: RunHeader) -> dict[str, str]:
         "epoch_ns": EPOCH_NS,
         "n_vehicles": scenario.n_vehicles,
         "cost_vehicles": header.cost_vehicles.tolist(),
+        **options_metadata(header),
     }
     return {key: json.dumps(value) for key, value in values.items()}
+
+
+def options_metadata(header: RunHeader) -> dict[str, Any]:
+    """The motion model, only when obstacles move, and the sensing parameters, only when
+    sensing is not full: a run without them keeps its bytes."""
+    values: dict[str, Any] = {}
+    track = header.scenario.world.track
+    if track is not None:
+        values[WORLD_MOTION] = {
+            "kind": track.kind.value,
+            "speed_range": list(track.speed_range),
+            "prediction": "last centre plus last displacement",  # with full knowledge
+        }
+    sensing = header.sensing
+    if sensing is not None:
+        values[WORLD_SENSING] = {
+            "range": sensing.range,
+            "memory": sensing.memory.value,
+            "neighbour_range": sensing.neighbour_range,
+            "position_noise": sensing.position_noise,
+            "widening": sensing.widening,
+        }
+    return values
 
 
 def flat_pose(x: float, y: float) -> Pose:
@@ -116,17 +147,16 @@ def obstacle_scene(stamp: Timestamp, header: RunHeader) -> SceneUpdate:
     return update
 
 
-def pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
-    """foxglove.PosesInFrame of pose k, the poses encoded as one block (z = 0, yaw = heading)."""
-    m = len(step.positions)
-    zeros = np.zeros(m)
-    half = 0.5 * step.headings
+def poses_in_frame(stamp: Timestamp, positions: np.ndarray, headings: np.ndarray) -> bytes:
+    """foxglove.PosesInFrame of (m, 2) positions, encoded as one block (z = 0, yaw = heading)."""
+    zeros = np.zeros(len(positions))
+    half = 0.5 * headings
     position = wire.submessages(
         1,
         np.hstack(
             [
-                wire.doubles(1, step.positions[:, 0]),
-                wire.doubles(2, step.positions[:, 1]),
+                wire.doubles(1, positions[:, 0]),
+                wire.doubles(2, positions[:, 1]),
                 wire.doubles(3, zeros),
             ]
         ),
@@ -144,6 +174,65 @@ def pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
     )
     poses = wire.submessages(3, np.hstack([position, orientation]))
     return PosesInFrame(timestamp=stamp, frame_id=FRAME).SerializeToString() + poses.tobytes()
+
+
+def pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
+    """The vehicles at pose k, in vehicle order, each turned to its heading."""
+    return poses_in_frame(stamp, step.positions, step.headings)
+
+
+def obstacle_pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
+    """The obstacles' true centres at pose k, in obstacle order, identity orientation."""
+    assert step.obstacles is not None, "a moving world's step carries its obstacles"
+    centres = step.obstacles.centres
+    return poses_in_frame(stamp, centres, np.zeros(len(centres)))
+
+
+def packed_mask(mask: np.ndarray) -> bytes:
+    """(m, n) bool -> row-major bits, the first in the lowest bit of a byte (log contract)."""
+    return np.packbits(mask, axis=None, bitorder=MASK_BIT_ORDER).tobytes()
+
+
+def estimates(
+    obstacles: KnownObstacles, vehicles: np.ndarray, known: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(c,) vehicles' planned centres (c, n, 2) and widths (c, n), NaN where `known` (c, n)
+    is False."""
+    c, n = known.shape
+    centres = obstacles.centres
+    centres = centres[vehicles] if centres.ndim == 3 else np.broadcast_to(centres, (c, n, 2))
+    widths = obstacles.widths
+    widths = widths[vehicles] if widths.ndim == 2 else np.broadcast_to(widths, (c, n))
+    return np.where(known[..., None], centres, np.nan), np.where(known, widths, np.nan)
+
+
+def sensing_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> bytes:
+    """troop.Sensing of pose k: M_l (eq. 13) and the known obstacles of every vehicle, packed
+    bits, and for the cost vehicles `vehicles` the estimates they plan with, as one block."""
+    perception = step.perception
+    assert perception is not None and perception.in_range is not None, "sensing is on"
+    in_range = perception.in_range
+    m, n = in_range.shape
+    known = perception.obstacles.known
+    known = np.ones((m, n), dtype=bool) if known is None else known
+    centres, widths = estimates(perception.obstacles, vehicles, known[vehicles])
+    field = OBSTACLE_ESTIMATES_FIELDS
+    columns = [
+        wire.fixed32s(field["vehicle"], vehicles),
+        wire.packed_doubles(field["x"], centres[..., 0]),
+        wire.packed_doubles(field["y"], centres[..., 1]),
+        wire.packed_doubles(field["width"], widths),
+    ]
+    entries = wire.submessages(SENSING_MESSAGE_FIELDS["estimates"], np.hstack(columns))
+    header = Sensing(
+        timestamp=stamp,
+        step=step.step,
+        n_vehicles=m,
+        n_obstacles=n,
+        in_range=packed_mask(in_range),
+        known=packed_mask(known),
+    ).SerializeToString()
+    return header + entries.tobytes()
 
 
 def cost_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> bytes:

@@ -29,14 +29,16 @@ from troop.log_contract import (
     GOALS,
     INCOMPLETE,
     OBSTACLE_MAP,
+    OBSTACLE_POSES,
     OBSTACLES,
     POSES,
+    SENSING,
     STATUS,
     STATUS_FIELDS,
     WORLD,
 )
 from troop.record.mcap import messages
-from troop.record.mcap.schema import CostVectors
+from troop.record.mcap.schema import CostVectors, Sensing
 from troop.record.recorder import RunHeader, RunOutcome
 
 CHUNK_STEPS = 1000  # a chunk is written at 1 MiB (mcap's default) or after this many steps
@@ -47,6 +49,18 @@ TOPICS = {
     GOALS: SceneUpdate,
     OBSTACLES: SceneUpdate,
 }
+
+
+def run_topics(header: RunHeader) -> dict[str, Any]:
+    """The topics of this run's log: TOPICS, then the obstacles' poses when they move and the
+    sensing when it is not full (options that are off add nothing, so old runs keep their
+    bytes)."""
+    topics: dict[str, Any] = dict(TOPICS)
+    if header.scenario.world.moving:
+        topics[OBSTACLE_POSES] = PosesInFrame
+    if header.sensing is not None:
+        topics[SENSING] = Sensing
+    return topics
 
 
 class McapRecorder:
@@ -70,9 +84,9 @@ class McapRecorder:
                 topic: self.writer.register_channel(
                     topic, MessageEncoding.Protobuf, register_schema(self.writer, message)
                 )
-                for topic, message in TOPICS.items()
+                for topic, message in run_topics(header).items()
             }
-            self.sequence = dict.fromkeys(TOPICS, 0)
+            self.sequence = dict.fromkeys(self.channels, 0)
             self.writer.add_metadata(WORLD, messages.world_metadata(header))
             self.writer.add_metadata(CONFIG, messages.config_metadata(header.config))
             stamp = self.stamp(0)
@@ -104,11 +118,16 @@ class McapRecorder:
         self.sequence[topic] += 1
 
     def record(self, step: StepRecord) -> None:
-        k = step.step
-        self.write(POSES, k, messages.pose_bytes(self.stamp(k), step))
+        """Pose k: the obstacles' poses and the sensing first (when logged), then the vehicles'
+        poses and costs, so that a log cut short that holds pose k holds the rest of it too."""
+        k, stamp, vehicles = step.step, self.stamp(step.step), self.header.cost_vehicles
+        if OBSTACLE_POSES in self.channels:
+            self.write(OBSTACLE_POSES, k, messages.obstacle_pose_bytes(stamp, step))
+        if SENSING in self.channels:
+            self.write(SENSING, k, messages.sensing_bytes(stamp, step, vehicles))
+        self.write(POSES, k, messages.pose_bytes(stamp, step))
         if step.costs is not None:
-            vehicles = self.header.cost_vehicles
-            self.write(COSTS, k, messages.cost_bytes(self.stamp(k), step, vehicles))
+            self.write(COSTS, k, messages.cost_bytes(stamp, step, vehicles))
         self.bound_chunk()
 
     def bound_chunk(self) -> None:

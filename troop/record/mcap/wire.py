@@ -51,6 +51,12 @@ def packed_floats(number: int, values: np.ndarray) -> np.ndarray:
     return submessages(number, raw.reshape(len(values), 4 * values.shape[1]))
 
 
+def packed_doubles(number: int, values: np.ndarray) -> np.ndarray:
+    """(m, N) -> (m, k + 8N): a packed repeated double field on every row."""
+    raw = np.ascontiguousarray(values, dtype="<f8").view(np.uint8)
+    return submessages(number, raw.reshape(len(values), 8 * values.shape[1]))
+
+
 def submessages(number: int, rows: np.ndarray) -> np.ndarray:
     """(m, L) encoded rows -> (m, k + L): each row as a length-delimited field `number`."""
     length = np.tile(np.frombuffer(varint(rows.shape[1]), np.uint8), (len(rows), 1))
