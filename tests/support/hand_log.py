@@ -4,16 +4,19 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from mcap.writer import Writer
 
-from troop.config.schema import ClampAt, ObstacleCombine
+from troop.config.schema import ClampAt, ObstacleCombine, ObstacleMotion, SensingConfig
+from troop.core.motion import ObstacleTrack
 from troop.core.planners.base import Contour, CostTerms
 from troop.core.planners.contour import contour_angles
 from troop.core.scenario import Scenario
+from troop.core.sensing import Perception, RangeSensing
 from troop.core.state import StepRecord, TroopState
 from troop.core.world import Obstacles, Workspace, World, map_grid, obstacle_map
 from troop.log_contract import LOG_FILE
@@ -64,8 +67,28 @@ def hand_scenario(starts: np.ndarray, targets: np.ndarray, obstacles: Obstacles)
     )
 
 
+def moving(scenario: Scenario, centres: np.ndarray) -> Scenario:
+    """`scenario` with its obstacles at the (K+1, n, 2) `centres` at poses k = 0..K (a track
+    given in full, logged as constant_velocity with speeds in [0, 1])."""
+    world = scenario.world
+    track = ObstacleTrack(
+        ObstacleMotion.constant_velocity,
+        world.workspace.lower,
+        world.workspace.upper,
+        [0.0, 1.0],
+        np.random.default_rng(0),
+        list(centres),
+    )
+    obstacles = replace(world.obstacles, centres=centres[0])
+    return replace(scenario, world=World(world.workspace, obstacles, track))
+
+
 def hand_header(
-    scenario: Scenario, config: dict[str, Any], map_cells: int, recording_id: str = "hand"
+    scenario: Scenario,
+    config: dict[str, Any],
+    map_cells: int,
+    recording_id: str = "hand",
+    sensing: SensingConfig | None = None,
 ) -> RunHeader:
     """The header of a hand-made run: every vehicle's costs, M_p (sum) on a map_cells grid."""
     planner = config["planner"]
@@ -87,6 +110,7 @@ def hand_header(
         config=config,
         cost_vehicles=np.arange(scenario.n_vehicles),
         recording_id=recording_id,
+        sensing=sensing,
     )
 
 
@@ -95,6 +119,8 @@ def step_record(
     positions: np.ndarray,
     headings: np.ndarray | None = None,
     costs: CostTerms | None = None,
+    obstacles: Obstacles | None = None,
+    perception: Perception | None = None,
 ) -> StepRecord:
     """Pose k of a hand-made run: nobody has arrived (as far as the recorder is told)."""
     m = len(positions)
@@ -105,7 +131,7 @@ def step_record(
         arrived=np.zeros(m, dtype=bool),
         arrival_step=np.full(m, -1),
     )
-    return StepRecord(k, state, costs, math.inf, 0.0)
+    return StepRecord(k, state, costs, math.inf, 0.0, obstacles, perception)
 
 
 def write_log(
@@ -117,22 +143,33 @@ def write_log(
     config: dict[str, Any] | None = None,
     headings: np.ndarray | None = None,
     map_cells: int = 8,
+    sensing: SensingConfig | None = None,
 ) -> Path:
     """Write (K+1, m, 2) `poses` (and (K+1, m) `headings`) as `folder`/run.mcap; the costs of
     every step are composite = m_index, split 0.5 / 0.25 / 0.25 into the three terms (so the
-    chosen direction is 0). With `overrides`, also the sweep job's .hydra/overrides.yaml."""
+    chosen direction is 0). With `overrides`, also the sweep job's .hydra/overrides.yaml. The
+    obstacles of each pose are the scenario's (`moving`); with `sensing`, what the troop senses
+    of them at the poses (troop.core.sensing, its noise drawn from seed 0)."""
     folder.mkdir(parents=True, exist_ok=True)
     m = poses.shape[1]
     config = config or CONFIG
+    world = scenario.world
+    sensor = None
+    if sensing is not None:
+        rng = np.random.default_rng(0)
+        sensor = RangeSensing(sensing, m, world.obstacles, world.moving, rng)
     recorder = McapRecorder(folder / LOG_FILE)
-    recorder.start(hand_header(scenario, config, map_cells))
+    recorder.start(hand_header(scenario, config, map_cells, sensing=sensing))
     n = config["planner"]["n_directions"]
     composite = np.tile(np.arange(n, dtype=float), (m, 1))
     costs = CostTerms(composite * 0.5, composite * 0.25, composite * 0.25, composite)
     for k, positions in enumerate(poses):
         last = k == len(poses) - 1
         turn = None if headings is None else headings[k]
-        recorder.record(step_record(k, positions, turn, None if last else costs))
+        obstacles = world.obstacles_at(k)
+        seen = None if sensor is None else sensor.observe(k, positions, obstacles)
+        cost = None if last else costs
+        recorder.record(step_record(k, positions, turn, cost, obstacles, seen))
     recorder.close(RunOutcome(complete, len(poses) - 1, "max_steps" if complete else "Boom"))
     if overrides is not None:
         (folder / ".hydra").mkdir()

@@ -24,6 +24,10 @@ TOPICS = {  # every topic of run.mcap -> its schema
     "/world/goals": "foxglove.SceneUpdate",
     "/world/obstacles": "foxglove.SceneUpdate",
 }
+OPTIONAL_TOPICS = {  # only when the option is on: obstacles move, sensing is not full
+    "/world/obstacle_poses": "foxglove.PosesInFrame",
+    "/vehicles/sensing": "troop.Sensing",
+}
 
 
 @dataclass
@@ -74,6 +78,44 @@ class Log:
             [[list(getattr(v, name)) for v in m.decoded.vehicles] for m in self.costs],
             dtype=np.float32,
         )
+
+    def obstacle_centres(self) -> np.ndarray:
+        """(K+1, n, 2) the obstacles' logged centres per pose (moving obstacles)."""
+        n = len(self.world["obstacle_weights"])
+        return np.array(
+            [[(p.position.x, p.position.y) for p in m.decoded.poses] for m in self.obstacle_poses]
+        ).reshape(-1, n, 2)
+
+    def mask(self, name: str) -> np.ndarray:
+        """(K+1, m, n) a sensing mask ("in_range", "known"): row-major bits, the first in the
+        lowest bit of a byte."""
+        m, n = self.world["n_vehicles"], len(self.world["obstacle_weights"])
+        return np.array(
+            [
+                np.unpackbits(np.frombuffer(getattr(s.decoded, name), np.uint8), bitorder="little")[
+                    : m * n
+                ].reshape(m, n)
+                for s in self.sensing
+            ],
+            dtype=bool,
+        )
+
+    def estimates(self) -> np.ndarray:
+        """(K+1, c, n, 3) each cost vehicle's x, y and width of every obstacle per pose."""
+        return np.array(
+            [
+                [np.stack([e.x, e.y, e.width], axis=-1) for e in s.decoded.estimates]
+                for s in self.sensing
+            ]
+        )
+
+    @property
+    def obstacle_poses(self) -> list[Message]:
+        return self.messages.get("/world/obstacle_poses", [])
+
+    @property
+    def sensing(self) -> list[Message]:
+        return self.messages.get("/vehicles/sensing", [])
 
     @property
     def poses(self) -> list[Message]:

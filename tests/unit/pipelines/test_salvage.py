@@ -9,13 +9,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.hand_log import CONFIG, NO_OBSTACLES, hand_header, hand_scenario, write_log
+from support.hand_log import CONFIG, NO_OBSTACLES, hand_header, hand_scenario, moving, write_log
 from support.mcap_log import first_chunk_offset, read_log
 
 from pipelines.aggregate import aggregate
 from pipelines.metrics import metrics
 from pipelines.read import IncompleteLog, LogError, read_run
 from pipelines.recover import RECOVERED, recover
+from troop.config.schema import SensingConfig, SensingMemory
+from troop.core.world import Obstacles
 from troop.log_contract import LOG_FILE
 from troop.record.mcap.recorder import CHUNK_STEPS, McapRecorder
 from troop.record.recorder import RunOutcome
@@ -30,6 +32,20 @@ def long_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
     scenario = hand_scenario(np.array([[0.0, 0.0]]), np.array([[19.0, 19.0]]), NO_OBSTACLES)
     poses = np.linspace([0.0, 0.0], [9.0, 9.0], STEPS + 1)[:, None, :]
     return write_log(tmp_path / "long", scenario, poses) / LOG_FILE
+
+
+@pytest.fixture(scope="module")
+def world_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """As long_log, with an obstacle moving beside the vehicle's path and sensed within 3 of it
+    (own memory): its poses and the sensing are written before each pose."""
+    tmp_path = tmp_path_factory.mktemp("salvage_world")
+    obstacles = Obstacles(np.array([[0.0, 9.0]]), np.ones(1), np.ones(1))
+    scenario = hand_scenario(np.array([[0.0, 0.0]]), np.array([[19.0, 19.0]]), obstacles)
+    poses = np.linspace([0.0, 0.0], [9.0, 9.0], STEPS + 1)[:, None, :]
+    track = np.linspace([0.0, 9.0], [9.0, 0.0], STEPS + 1)[:, None, :]
+    sensing = SensingConfig(3.0, SensingMemory.own, None, 0.0, 2.0)
+    folder = write_log(tmp_path / "world", moving(scenario, track), poses, sensing=sensing)
+    return folder / LOG_FILE
 
 
 def cut(log: Path, size: int, folder: Path) -> Path:
@@ -96,6 +112,34 @@ def test_every_cut_of_a_log_is_salvaged_or_one_clear_error_never_complete(
         assert not log.complete and log.reason.startswith("truncated at step")
         salvaged.add(log.steps)
     assert salvaged == {CHUNK_STEPS - 1, 2 * CHUNK_STEPS - 1, STEPS}  # STEPS: the summary cut
+
+
+def test_every_cut_of_a_world_log_holds_each_salvaged_pose_whole(
+    world_log: Path, tmp_path: Path
+) -> None:
+    """A salvaged pose comes with its obstacles' poses and its sensing, as the full log has it."""
+    full = read_run(world_log)
+    assert full.obstacle_poses is not None and full.sensing is not None
+    assert full.sensing.in_range.any() and not full.sensing.in_range.all()
+    size = world_log.stat().st_size
+    chunks = read_log(world_log).summary.chunk_indexes
+    edges = [c.chunk_start_offset + d for c in chunks for d in (-1, 0, 1, c.chunk_length)]
+    salvaged = set()
+    for i, at in enumerate(sorted({*range(0, size, size // 20), *edges})):
+        try:
+            log = read_run(cut(world_log, at, tmp_path / str(i)))
+        except LogError:
+            continue
+        poses = log.steps + 1
+        assert log.obstacle_poses is not None and log.sensing is not None
+        np.testing.assert_array_equal(log.obstacle_poses, full.obstacle_poses[:poses])
+        for mask in ("in_range", "known"):
+            np.testing.assert_array_equal(
+                getattr(log.sensing, mask), getattr(full.sensing, mask)[:poses]
+            )
+        np.testing.assert_array_equal(log.sensing.widths, full.sensing.widths[:poses])
+        salvaged.add(log.steps)
+    assert {CHUNK_STEPS - 1, 2 * CHUNK_STEPS - 1} <= salvaged
 
 
 def test_the_aggregate_lists_a_salvaged_run_as_incomplete(long_log: Path, tmp_path: Path) -> None:

@@ -1,15 +1,19 @@
 """troop.record.mcap.wire: the numpy protobuf encoder (and the pose and cost messages built
 with it) against the protobuf library's own parser and encoder."""
 
+import dataclasses
+
 import numpy as np
+import pytest
 from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 from google.protobuf.timestamp_pb2 import Timestamp
 
 from troop.core.planners.base import CostTerms
+from troop.core.sensing import KnownObstacles, Perception
 from troop.core.state import StepRecord, TroopState
 from troop.record.mcap import wire
-from troop.record.mcap.messages import cost_bytes, pose_bytes
-from troop.record.mcap.schema import CostVectors
+from troop.record.mcap.messages import cost_bytes, pose_bytes, sensing_bytes
+from troop.record.mcap.schema import CostVectors, Sensing
 
 
 def test_varint_matches_the_protobuf_examples():
@@ -83,3 +87,38 @@ def test_cost_vectors_of_selected_vehicles_carry_their_index():
         expected = step.costs.composite[vehicle.vehicle].astype(np.float32)
         assert np.array_equal(np.array(vehicle.composite, np.float32), expected)
         assert vehicle.chosen == step.costs.chosen[vehicle.vehicle]
+
+
+@pytest.mark.parametrize("own", [False, True], ids=["shared estimates", "own estimates"])
+def test_sensing_equals_the_library_encoding_after_parsing(own: bool) -> None:
+    """M_l and the known masks as packed bits; the estimates of the cost vehicles 0 and 3 (NaN
+    where unknown), whether the troop shares its estimates (n, 2) or each vehicle has its own."""
+    rng = np.random.default_rng(5)
+    m, n = 5, 11  # 55 mask bits: 7 bytes, the last one padded
+    step = step_record(m, 8, rng)
+    in_range = rng.random((m, n)) < 0.3
+    known = in_range | (rng.random((m, n)) < 0.3)
+    centres = rng.normal(size=(m, n, 2) if own else (n, 2))
+    widths = rng.uniform(1, 2, size=(m, n) if own else n)
+    seen = KnownObstacles(known, centres, widths, np.ones(n))
+    step = dataclasses.replace(step, perception=Perception(seen, in_range, None))
+    vehicles = np.array([0, 3])
+    ours = Sensing.FromString(sensing_bytes(Timestamp(seconds=2), step, vehicles))
+    theirs = Sensing(
+        timestamp=Timestamp(seconds=2),
+        step=7,
+        n_vehicles=m,
+        n_obstacles=n,
+        in_range=np.packbits(in_range, bitorder="little").tobytes(),
+        known=np.packbits(known, bitorder="little").tobytes(),
+    )
+    for i in vehicles:
+        entry = theirs.estimates.add(vehicle=i)
+        mine = centres[i] if own else centres
+        entry.x.extend(np.where(known[i], mine[:, 0], np.nan))
+        entry.y.extend(np.where(known[i], mine[:, 1], np.nan))
+        entry.width.extend(np.where(known[i], widths[i] if own else widths, np.nan))
+    assert len(ours.in_range) == 7
+    assert ours.SerializeToString() == theirs.SerializeToString()  # NaN != NaN: compare bytes
+    bits = np.unpackbits(np.frombuffer(ours.known, np.uint8), count=m * n, bitorder="little")
+    np.testing.assert_array_equal(bits.reshape(m, n), known)
