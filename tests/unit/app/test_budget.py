@@ -56,6 +56,18 @@ def test_the_estimate_errs_high_on_a_measured_run(compose_config: Callable[..., 
     assert BASE + sum(t.bytes for t in estimate(big_map)) > 4.1 * GB
 
 
+def test_the_sensing_masks_the_metrics_read_are_counted(
+    compose_config: Callable[..., Config],
+) -> None:
+    """Measured: the metrics of a swarm of 1000 vehicles sensing 40 obstacles over 300 steps
+    peaked 45 MB above the same run's with full knowledge (3.8 bytes a vehicle, obstacle and
+    step)."""
+    overrides = ("scenario=swarm", "scenario.max_steps=300", "scenario.obstacles.count=40")
+    full = sum(t.bytes for t in estimate(compose_config(*overrides)))
+    sensed = sum(t.bytes for t in estimate(compose_config(*overrides, "sensing=local")))
+    assert sensed - full > 45 * 2**20
+
+
 def test_force_runs_it_anyway(
     compose_config: Callable[..., Config], monkeypatch: pytest.MonkeyPatch
 ) -> None:
