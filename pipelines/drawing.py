@@ -92,10 +92,11 @@ def draw_contours(ax: Axes, log: RunLog, field: np.ndarray, colour: str) -> None
     ax.contour(field, levels=10, origin="lower", extent=extent, **style)
 
 
-def draw_obstacles(ax: Axes, log: RunLog, ink: str) -> None:
+def draw_obstacles(ax: Axes, log: RunLog, ink: str, centres: np.ndarray | None = None) -> None:
     """Obstacle centres (white + edged in black, seen on any background) and cores (dashed
-    circles of radius core_radius v_i, in `ink`)."""
-    centres = log.world_array("obstacle_centres").reshape(-1, 2)
+    circles of radius core_radius v_i, in `ink`), at `centres` (n, 2) (default: at pose 0)."""
+    if centres is None:
+        centres = log.world_array("obstacle_centres").reshape(-1, 2)
     core = log.world["core_radius"]
     widths = log.world_array("obstacle_widths")
     for i, (centre, width) in enumerate(zip(centres, widths, strict=True)):
@@ -155,9 +156,10 @@ def draw_vehicles(
         )
 
 
-def path_lines(positions: np.ndarray) -> np.ndarray:
-    """(K+1, m, 2) -> (m (K+2), 2): every vehicle's path, separated by NaN rows (one line)."""
-    paths = np.swapaxes(positions, 0, 1)
+def polylines(points: np.ndarray) -> np.ndarray:
+    """(K+1, p, 2) p paths over K+1 poses -> (p (K+2), 2): one line, the paths separated by NaN
+    rows (one plot call for any number of paths)."""
+    paths = np.swapaxes(points, 0, 1)
     gaps = np.full((paths.shape[0], 1, 2), np.nan)
     return np.concatenate([paths, gaps], axis=1).reshape(-1, 2)
 
@@ -168,7 +170,7 @@ def draw_paths(ax: Axes, log: RunLog, last: int) -> None:
     scale = min(1.0, np.sqrt(10 / log.n_vehicles))
     for g, members in groups(log):
         ax.plot(
-            *path_lines(log.positions[: last + 1, members]).T,
+            *polylines(log.positions[: last + 1, members]).T,
             color=group_colour(g),
             linewidth=1.4 * max(scale, 0.4),
             alpha=max(scale, 0.35),
