@@ -1,5 +1,5 @@
-"""troop.core.judge: the verdict of known positions, and the shipped two_groups scenario judged
-over seeds 0..19."""
+"""troop.core.judge: the verdict of known positions, and the shipped tuned scenarios (two_groups,
+unknown, moving) judged over seeds 0..19."""
 
 from __future__ import annotations
 
@@ -68,10 +68,11 @@ def test_trajectory_is_the_simulated_run_of_the_config(
     assert tally.steps == expected_tally.steps == 25
 
 
-def test_two_groups_succeeds_on_at_least_19_of_20_seeds(
-    compose_config: Callable[..., Config],
+@pytest.mark.parametrize("name", ["two_groups", "unknown", "moving"])
+def test_the_tuned_scenarios_succeed_on_at_least_19_of_20_seeds(
+    compose_config: Callable[..., Config], name: str
 ) -> None:
-    config = compose_config("scenario=two_groups")
+    config = compose_config(f"scenario={name}")
     verdicts = run_seeds(config, range(20))
     assert len(verdicts) == 20
     failures = [(seed, v) for seed, v in enumerate(verdicts) if not v.success]

@@ -50,6 +50,27 @@ def test_passino_scenario_is_his_setup(compose_config: Callable[..., Config]) ->
     assert config.planner.w_goal == 1e-4
 
 
+def test_the_new_scenarios_keep_two_groups_world(compose_config: Callable[..., Config]) -> None:
+    """Tuning never weakens the world (README, "Scenarios"): unknown and moving have two_groups'
+    obstacles and troop, unknown senses within 4 with shared memory, moving's obstacles move at
+    most half the slowest vehicle's step, open_field only drops the placement rules."""
+    base = compose_config("scenario=two_groups").scenario
+    unknown = compose_config("scenario=unknown")
+    assert replace(unknown.scenario, name=base.name) == base
+    assert (unknown.sensing.range, unknown.sensing.memory.value) == (4.0, "shared")
+    moving = compose_config("scenario=moving").scenario
+    assert moving.obstacles.motion.value == "constant_velocity"
+    assert moving.obstacles.speed_range == [0.0, base.step_range[0] / 2]
+    assert replace(moving, name=base.name, obstacles=base.obstacles) == base
+    static = replace(moving.obstacles, motion=base.obstacles.motion)
+    assert replace(static, speed_range=base.obstacles.speed_range) == base.obstacles
+    open_field = compose_config("scenario=open_field").scenario
+    dropped = {"region": None, "gap": 0.0, "clearance": 0.0}
+    assert replace(open_field, name=base.name) == replace(
+        base, obstacles=replace(base.obstacles, **dropped)
+    )
+
+
 # --- random obstacles ----------------------------------------------------------------------------
 
 
