@@ -143,7 +143,7 @@ CORPUS = [
     ),
     # sensing and moving obstacles
     bad("range-neg", "sensing.range=-1", "sensing.range"),
-    bad("range-zero", "sensing.range=0", "sensing.range"),
+    bad("sensing-range-zero", "sensing.range=0", "sensing.range"),
     bad("range-inf", "sensing.range=inf", "sensing.range"),
     bad("neighbour-range-neg", "sensing.neighbour_range=-2", "sensing.neighbour_range"),
     bad("noise-neg", "sensing.position_noise=-0.1", "sensing.position_noise"),
