@@ -82,11 +82,26 @@ def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
     return np.stack([np.asarray(cKDTree(p).query(p, k=2)[0])[:, 1] for p in positions])
 
 
+CLEARANCE_GAPS = 1 << 21  # (pose, vehicle, obstacle) gaps per block: about 100 MiB of temporaries
+
+
 def clearance(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
     """(K+1, m, 2) positions, (K+1, n, 2) centres at each pose -> (K+1, m) distance to the
-    nearest obstacle centre, in its widths v_i."""
+    nearest obstacle centre, in its widths v_i. Computed in blocks of poses, so that a long run
+    among many obstacles never holds all its (K+1, m, n) gaps at once."""
     if centres.shape[1] == 0:
         return np.full(positions.shape[:2], np.inf)
+    block = max(1, CLEARANCE_GAPS // (positions.shape[1] * centres.shape[1]))
+    return np.concatenate(
+        [
+            nearest_core(positions[k : k + block], centres[k : k + block], widths)
+            for k in range(0, len(positions), block)
+        ]
+    )
+
+
+def nearest_core(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """clearance for (b, m, 2) positions and (b, n, 2) centres -> (b, m)."""
     gap = positions[:, :, None, :] - centres[:, None, :, :]
     return (np.linalg.norm(gap, axis=-1) / widths).min(axis=-1)
 
