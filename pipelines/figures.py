@@ -13,6 +13,8 @@ r"""Figures of a run, from its log: the figures of section 5 of Sanyal et al. (2
 | `fig7_goal_vectors.png` | Fig. 7 | the goal vectors w2 g(X_s(theta_m)), one line per iteration |
 | `fig8_composite.png` | Fig. 8 | the composite cost vectors per iteration, choices marked |
 | `fig9_paths.png` | Fig. 9 | the final paths over the obstacle map, starts, ends, goals |
+| `world_tracks.png` | - | moving obstacles: the paths with every obstacle's track |
+| `world_discovery.png` | - | sensing: where and when each obstacle was first sensed |
 
 Figs. 7 and 8 show the first four cost vehicles, one panel each, with the pose k at which each
 arrived (first within its goal tolerance) marked on the iteration axis: Fig. 8's x axis, Fig. 7's

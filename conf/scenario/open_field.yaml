@@ -10,5 +10,5 @@ scenario:
   name: open_field
   obstacles:
     region: null
-    gap: 0.0
+    gap: null          # no rule between obstacles: they may overlap
     clearance: 0.0

@@ -120,7 +120,8 @@ class ObstaclesConfig:
     count: int = field(metadata=rules(at_least(0), counted))  # random obstacles (besides `fixed`)
     weight_range: list[float] = field(metadata=rules(positive_low))  # c_i ~ U[lo, hi]
     width_range: list[float] = field(metadata=rules(width_range))  # v_i ~ U[lo, hi]
-    gap: float = field(metadata=rules(nonnegative))  # centres >= v_i + v_j + gap apart
+    gap: float | None = field(metadata=rules(optional(nonnegative)))  # centres >= v_i + v_j
+    # + gap apart (null: no rule between obstacles, they may overlap)
     clearance: float = field(metadata=rules(nonnegative))  # starts/goals >= core + this
     region: BoxConfig | None  # where random centres may fall (null: the workspace)
     fixed: list[ObstacleSpec]  # hand-placed obstacles

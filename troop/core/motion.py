@@ -52,8 +52,10 @@ class ObstacleTrack:
     velocity: np.ndarray = field(init=False)  # (n, D) constant_velocity's, after the last step
 
     def __post_init__(self) -> None:
-        n = len(self.centres[0])
-        self.velocity = random_velocities(self.rng, n, self.speed_range)
+        n, dims = self.centres[0].shape
+        self.velocity = np.zeros((n, dims))  # random_walk draws its own at every step
+        if self.kind is ObstacleMotion.constant_velocity:
+            self.velocity = random_velocities(self.rng, n, self.speed_range)
 
     def at(self, k: int) -> np.ndarray:
         """(n, D) centres at step k."""

@@ -169,7 +169,8 @@ def place_obstacles(
 
     A random obstacle (centre, c, v) is accepted when every start and goal is at least
     core_radius * v + clearance from its centre and every obstacle already placed is at least
-    v + v_j + gap away (clustered peaks make pockets where the potential field gets stuck).
+    v + v_j + gap away (clustered peaks make pockets where the potential field gets stuck; with
+    gap None obstacles may overlap).
     """
     centres = [spec.centre for spec in config.fixed]
     weights = [spec.weight for spec in config.fixed]
@@ -195,7 +196,7 @@ def place_obstacles(
             np.linalg.norm(keep_clear - centre, axis=1) < core_radius * width + config.clearance
         ):
             continue
-        if centres:
+        if centres and config.gap is not None:
             apart = np.linalg.norm(np.asarray(centres) - centre, axis=1)
             if np.any(apart < width + np.asarray(widths) + config.gap):
                 continue

@@ -13,7 +13,9 @@
   is widened to v' = sqrt(v^2 + k sigma_est^2), k = `widening`: with k = 2, v' is the width of the
   peak exp(-d^2/v^2) blurred by the estimate's error N(0, sigma_est^2 I) (its height kept).
 - Moving obstacles in view are predicted like neighbours: the estimate plus its displacement since
-  the step before (when seen at both); a remembered obstacle out of view stays where it was seen.
+  the step before (when seen at both; the peak widened with that prediction's sigma,
+  sqrt(4 sigma_k^2 + sigma_(k-1)^2)); a remembered obstacle out of view stays where it was last
+  seen, with that sighting's sigma (its uncertainty does not grow while out of view).
 
 Arrays: positions (m, D), centres (n, D), per-vehicle knowledge (m, n).
 """
@@ -83,7 +85,8 @@ class Perception:
     """What the troop perceives at step k: the planner's input besides the poses."""
 
     obstacles: KnownObstacles
-    in_range: np.ndarray | None  # (m, n) bool M_l of eq. (13); None without a sensing range
+    in_range: np.ndarray | None  # (m, n) bool M_l of eq. (13) (all True without a range);
+    # None with full knowledge
     neighbour_range: float | None  # another vehicle is seen within this distance (None: all)
 
 
@@ -157,14 +160,14 @@ class RangeSensing:
         rng: np.random.Generator,
     ) -> None:
         self.config, self.moving, self.rng = config, moving, rng
-        self.m = n_vehicles
         holders = 1 if config.memory is SensingMemory.shared else n_vehicles
         n, dims = obstacles.centres.shape
         self.seen = np.zeros((holders, n), dtype=bool)  # sensed at some step so far
         self.count = np.zeros((holders, n))  # sightings held (static obstacles)
         self.sums = np.zeros((holders, n, dims))  # their sum
         self.estimate = np.zeros((holders, n, dims))  # the latest estimate of each centre
-        self.sigma = np.zeros((holders, n))  # sigma_est of that estimate
+        self.sigma = np.zeros((holders, n))  # sigma_est of what is planned (estimate or prediction)
+        self.estimate_sigma = np.zeros((holders, n))  # of the latest estimate (moving obstacles)
         self.last_step = np.full((holders, n), -2)  # step of the latest sighting
         self.velocity = np.zeros((holders, n, dims))  # displacement of the estimate, in view
 
@@ -176,6 +179,7 @@ class RangeSensing:
             local = in_range(positions, obstacles.centres, config.range)
         count, sums = self.sightings(local, obstacles.centres)
         now = count > 0
+        self.seen |= now
         if self.moving:
             planned = self.track(k, now, count, sums, obstacles.centres)
         else:
@@ -198,8 +202,7 @@ class RangeSensing:
         count = np.bincount(flat, minlength=holders * n).reshape(holders, n).astype(float)
         sums = np.stack(
             [np.bincount(flat, seen[:, d], holders * n) for d in range(centres.shape[1])], -1
-        ).reshape(holders, n, -1)
-        self.seen |= count > 0
+        ).reshape(holders, n, centres.shape[1])
         return count, sums
 
     def accumulate(
@@ -230,7 +233,10 @@ class RangeSensing:
         self.velocity = np.where(follow, latest - self.estimate, 0.0)
         self.estimate = np.where(now[..., None], latest, self.estimate)
         noise = self.config.position_noise / np.sqrt(np.maximum(count, 1))
-        self.sigma = np.where(now, noise, self.sigma)
+        # the prediction 2 m_k - m_(k-1) has variance 4 sigma_k^2 + sigma_(k-1)^2
+        predicted = np.sqrt(4.0 * noise**2 + self.estimate_sigma**2)
+        self.estimate_sigma = np.where(now, noise, self.estimate_sigma)
+        self.sigma = np.where(follow[..., 0], predicted, self.estimate_sigma)
         self.last_step = np.where(now, k, self.last_step)
         return self.estimate + np.where(now[..., None], self.velocity, 0.0)
 

@@ -58,7 +58,9 @@ def test_constant_velocity_keeps_each_speed_and_a_straight_line_between_bounds()
 
 
 def test_a_random_walk_takes_a_new_heading_every_step() -> None:
-    moving = track(ObstacleMotion.random_walk, [0.05, 0.05])
+    start = np.array([[5.0, 0.0], [4.0, 0.2], [6.0, -0.2]])  # 5 steps from every bound
+    rng = np.random.default_rng(0)
+    moving = ObstacleTrack(ObstacleMotion.random_walk, LOWER, UPPER, [0.05, 0.05], rng, [start])
     steps = np.diff(np.stack([moving.at(k) for k in range(6)]), axis=0)
     np.testing.assert_allclose(np.linalg.norm(steps, axis=2), 0.05)
     assert len({tuple(np.round(step[0], 12)) for step in steps}) == len(steps)

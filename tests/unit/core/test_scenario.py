@@ -65,7 +65,7 @@ def test_the_new_scenarios_keep_two_groups_world(compose_config: Callable[..., C
     static = replace(moving.obstacles, motion=base.obstacles.motion)
     assert replace(static, speed_range=base.obstacles.speed_range) == base.obstacles
     open_field = compose_config("scenario=open_field").scenario
-    dropped = {"region": None, "gap": 0.0, "clearance": 0.0}
+    dropped = {"region": None, "gap": None, "clearance": 0.0}
     assert replace(open_field, name=base.name) == replace(
         base, obstacles=replace(base.obstacles, **dropped)
     )

@@ -181,3 +181,32 @@ def test_every_option_on_is_deterministic(compose_config: Callable[..., Config])
         np.testing.assert_array_equal(a.obstacles.centres, b.obstacles.centres)
         if a.costs is not None and b.costs is not None:
             np.testing.assert_array_equal(a.costs.composite, b.costs.composite)
+
+
+def test_a_moving_obstacle_in_view_is_predicted_with_the_predictions_sigma() -> None:
+    """Seen at k - 1 and k, one sighting each: planned at 2 m_k - m_(k-1), whose sigma is
+    sqrt(4 sigma^2 + sigma^2); at its first sighting, the sighting itself with sigma."""
+    obstacles = Obstacles(np.array([[0.0, 0.0]]), np.array([5.0]), np.array([1.0]))
+    sigma, here = 0.2, np.array([[3.0, 0.0]])
+    config = sensing(memory=SensingMemory.own, range=100.0, position_noise=sigma)
+    sensor = RangeSensing(config, 1, obstacles, True, np.random.default_rng(1))
+    draws = np.random.default_rng(1).standard_normal((3, 2)) * sigma
+    widths = []
+    for k in range(3):
+        moved = replace(obstacles, centres=obstacles.centres + np.array([0.1 * k, 0.0]))
+        view = sensor.observe(k, here, moved).obstacles
+        sighting = moved.centres[0] + draws[k]
+        if k:
+            previous = obstacles.centres[0] + np.array([0.1 * (k - 1), 0.0]) + draws[k - 1]
+            np.testing.assert_allclose(view.centres.reshape(2), 2 * sighting - previous)
+        widths.append(float(view.widths.reshape(())))
+    np.testing.assert_allclose(widths[0], np.sqrt(1.0 + 2.0 * sigma**2))
+    np.testing.assert_allclose(widths[1:], np.sqrt(1.0 + 2.0 * 5.0 * sigma**2))
+
+
+def test_sensing_a_world_without_obstacles(compose_config: Callable[..., Config]) -> None:
+    config = compose_config(
+        "sensing=local", "sensing.position_noise=0.1", "scenario.obstacles.count=0"
+    )
+    for record in records(config, 20)[:-1]:
+        assert record.costs is not None and np.all(record.costs.obstacle == 0.0)
