@@ -221,7 +221,7 @@ class SensingConfig:
     @property
     def full(self) -> bool:
         """Exact, total knowledge: every vehicle sees every obstacle and vehicle, as before."""
-        return self.range is None and self.neighbour_range is None and self.position_noise == 0
+        return knows_everything(self.range, self.neighbour_range, self.position_noise)
 
 
 class CostSelection(Enum):
@@ -272,7 +272,9 @@ def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     digests, recording ids). Off: `sensing` at full knowledge, obstacles static."""
     logged = dict(resolved)
     sensing = logged.get("sensing")
-    if isinstance(sensing, dict) and is_full_sensing(sensing):
+    if isinstance(sensing, dict) and knows_everything(
+        sensing.get("range"), sensing.get("neighbour_range"), sensing.get("position_noise")
+    ):
         del logged["sensing"]
     scenario = logged.get("scenario")
     if not isinstance(scenario, dict):
@@ -284,9 +286,6 @@ def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     return logged
 
 
-def is_full_sensing(sensing: dict[str, Any]) -> bool:
-    return (
-        sensing.get("range") is None
-        and sensing.get("neighbour_range") is None
-        and sensing.get("position_noise") == 0
-    )
+def knows_everything(range: Any, neighbour_range: Any, position_noise: Any) -> bool:
+    """Sensing is full: no range on obstacles or on neighbours, no noise."""
+    return range is None and neighbour_range is None and position_noise == 0
