@@ -178,6 +178,24 @@ def draw_paths(ax: Axes, log: RunLog, last: int) -> None:
         )
 
 
+def draw_journeys(ax: Axes, log: RunLog) -> None:
+    """Every vehicle's whole path in its group's colour, its start (hollow) and end (filled)."""
+    draw_paths(ax, log, log.steps)
+    draw_vehicles(ax, log, 0, label=False, marker="o", markerfacecolor="none")
+    draw_vehicles(
+        ax,
+        log,
+        -1,
+        label=False,
+        size=0.7,
+        marker="o",
+        markeredgecolor="black",
+        markeredgewidth=0.5 if log.n_vehicles <= 20 else 0,
+    )
+    legend_entry(ax, "start", marker="o", color="grey", markerfacecolor="none")
+    legend_entry(ax, "end", marker="o", color="grey", markeredgecolor="black")
+
+
 def arrivals(log: RunLog) -> np.ndarray:
     """(m,) the pose k at which each vehicle arrived (first within goal tolerance; the metrics'
     definition), -1 if it did not or the run has no tolerance."""

@@ -21,6 +21,7 @@ from pipelines.drawing import (
     arrivals,
     draw_contours,
     draw_goals,
+    draw_journeys,
     draw_obstacles,
     draw_paths,
     draw_vehicles,
@@ -164,20 +165,7 @@ def fig9_paths(log: RunLog) -> Figure:
         fig, log, f"Fig. 9: final paths of {m} vehicle{'s' * (m != 1)} over {log.steps} steps"
     )
     draw_contours(ax, log, log.obstacle_map, "0.3")
-    draw_paths(ax, log, log.steps)
-    draw_vehicles(ax, log, 0, label=False, marker="o", markerfacecolor="none")
-    draw_vehicles(
-        ax,
-        log,
-        -1,
-        label=False,
-        size=0.7,
-        marker="o",
-        markeredgecolor="black",
-        markeredgewidth=0.5 if m <= 20 else 0,
-    )
-    legend_entry(ax, "start", marker="o", color="grey", markerfacecolor="none")
-    legend_entry(ax, "end", marker="o", color="grey", markeredgecolor="black")
+    draw_journeys(ax, log)
     draw_goals(ax, log)
     draw_obstacles(ax, log, ink="black")
     add_legend(fig, ax)

@@ -17,18 +17,16 @@ from collections.abc import Callable
 from functools import partial
 
 import numpy as np
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from pipelines.drawing import (
     add_legend,
     draw_goals,
+    draw_journeys,
     draw_obstacles,
-    draw_vehicles,
     grey_map_axes,
     group_colour,
-    groups,
     legend_entry,
     map_axes,
     new_figure,
@@ -42,24 +40,6 @@ STATES = {  # how an obstacle's core is drawn on the discovery figure: (line sty
     "sensed, forgotten": ("--", "black"),
     "never sensed": (":", "dimgrey"),
 }
-
-
-def draw_paths(ax: Axes, log: RunLog) -> None:
-    """Every vehicle's path in its group's colour, its start (hollow) and end (filled)."""
-    m = log.n_vehicles
-    scale = min(1.0, np.sqrt(10 / m))  # thinner and fainter lines for a swarm
-    for g, members in groups(log):
-        ax.plot(
-            *polylines(log.positions[:, members]).T,
-            color=group_colour(g),
-            linewidth=1.4 * max(scale, 0.4),
-            alpha=max(scale, 0.35),
-            label=f"group {g} ({len(members)})",
-        )
-    draw_vehicles(ax, log, 0, label=False, marker="o", markerfacecolor="none")
-    draw_vehicles(ax, log, -1, label=False, size=0.7, marker="o", markeredgecolor="black")
-    legend_entry(ax, "start", marker="o", color="grey", markerfacecolor="none")
-    legend_entry(ax, "end", marker="o", color="grey", markeredgecolor="black")
 
 
 def tick_steps(steps: int) -> int:
@@ -83,7 +63,7 @@ def world_tracks(log: RunLog) -> Figure:
     ax.plot(*polylines(tracks).T, color=TRACK_INK, linewidth=1.0, label="obstacle track")
     ax.plot(*tracks[0].T, "o", color=TRACK_INK, markersize=4, markerfacecolor="none", ls="none")
     legend_entry(ax, "obstacle at k = 0", marker="o", color=TRACK_INK, markerfacecolor="none")
-    draw_paths(ax, log)
+    draw_journeys(ax, log)
     tick = tick_steps(log.steps)
     ticks = np.arange(tick, log.steps + 1, tick)
     for points in (tracks[ticks], log.positions[ticks]):
@@ -127,7 +107,7 @@ def world_discovery(log: RunLog) -> Figure:
         ax = grey_map_axes(fig, log, title)
     else:  # the logged map is the obstacles' at pose 0 only
         ax = map_axes(fig, log, np.zeros((0, 0)), "", "Greys", title)
-    draw_paths(ax, log)
+    draw_journeys(ax, log)
     draw_goals(ax, log)
     at = np.where(first >= 0, first, log.steps)  # never sensed: drawn where it ends
     centres = log.true_centres[at, np.arange(len(at))]  # (n, 2)
