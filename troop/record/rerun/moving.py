@@ -64,9 +64,9 @@ class MovingLayer:
         flat, lengths = centres.reshape(-1, 2), np.full(s, n)
         points = rr.Points2D.columns(positions=flat).partition(lengths)
         self.send("/world/obstacles", steps, list(points))
-        for name in ("width", "core"):
-            circles = rr.Ellipses2D.columns(centers=flat).partition(lengths)
-            self.send(f"/world/obstacles/{name}", steps, list(circles))
+        circles = list(rr.Ellipses2D.columns(centers=flat).partition(lengths))
+        for name in ("width", "core"):  # the same centres; their half sizes are static
+            self.send(f"/world/obstacles/{name}", steps, circles)
         self.send_trails(steps, centres)
         self.previous = centres[-1]
 
