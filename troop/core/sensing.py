@@ -53,19 +53,10 @@ class KnownObstacles:
             known = np.ones((m, n), dtype=bool) if self.known is None else self.known
             owner, peak = np.nonzero(known)
             return owner, peak
-        reach = radius + cutoff * self.widths
-        if self.centres.ndim == 2 and n >= INDEX_FROM:
-            owner, peak = pairs_within(positions, self.centres, float(np.max(reach)))
-            gap = positions[owner] - self.centres[peak]
-            near = np.einsum("kd,kd->k", gap, gap) < self.pair_values(reach, owner, peak) ** 2
-            if self.known is not None:
-                near &= self.known[owner, peak]
-            return owner[near], peak[near]
-        gap = positions[:, None, :] - self.centres
-        near = np.einsum("mnk,mnk->mn", gap, gap) < reach**2
+        owner, peak = close_pairs(positions, self.centres, radius + cutoff * self.widths)
         if self.known is not None:
-            near &= self.known
-        owner, peak = np.nonzero(near)
+            kept = self.known[owner, peak]
+            owner, peak = owner[kept], peak[kept]
         return owner, peak
 
     def pair_values(self, values: np.ndarray, owner: np.ndarray, peak: np.ndarray) -> np.ndarray:
@@ -108,17 +99,31 @@ def pairs_within(
     return found["i"][order].astype(np.intp), found["j"][order].astype(np.intp)
 
 
+def close_pairs(
+    positions: np.ndarray, centres: np.ndarray, reach: float | np.ndarray, closed: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """(vehicle, obstacle) pairs with ||p_i - x_j|| < reach (<= when `closed`), sorted by
+    vehicle then obstacle. centres (n, D) or (m, n, D); reach a number, (n,) or (m, n). From
+    INDEX_FROM obstacles on, common centres are looked up with KD-trees (candidates, then the
+    same exact test as over all pairs)."""
+    compare = np.less_equal if closed else np.less
+    if centres.ndim == 2 and len(centres) >= INDEX_FROM:
+        owner, peak = pairs_within(positions, centres, float(np.max(reach)))
+        gap = positions[owner] - centres[peak]
+        limit = np.broadcast_to(reach, (len(positions), len(centres)))[owner, peak]
+        kept = compare(np.einsum("kd,kd->k", gap, gap), limit**2)
+        return owner[kept], peak[kept]
+    gap = positions[:, None, :] - centres
+    owner, peak = np.nonzero(compare(np.einsum("mnk,mnk->mn", gap, gap), np.square(reach)))
+    return owner, peak
+
+
 def in_range(positions: np.ndarray, centres: np.ndarray, reach: float) -> np.ndarray:
     """(m, n) bool: ||p_i - x_j|| <= reach (M_l, eq. 13)."""
-    if len(centres) >= INDEX_FROM:
-        owner, peak = pairs_within(positions, centres, reach)
-        gap = positions[owner] - centres[peak]
-        near = np.einsum("kd,kd->k", gap, gap) <= reach**2
-        result = np.zeros((len(positions), len(centres)), dtype=bool)
-        result[owner[near], peak[near]] = True
-        return result
-    gap = positions[:, None, :] - centres[None, :, :]
-    return np.einsum("mnk,mnk->mn", gap, gap) <= reach**2
+    owner, peak = close_pairs(positions, centres, reach, closed=True)
+    result = np.zeros((len(positions), len(centres)), dtype=bool)
+    result[owner, peak] = True
+    return result
 
 
 def exact(obstacles: Obstacles) -> Perception:
