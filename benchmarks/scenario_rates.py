@@ -16,32 +16,18 @@ from __future__ import annotations
 import argparse
 import time
 
-import numpy as np
 from hydra.core.override_parser.overrides_parser import OverridesParser
 
 from troop.app.configs import compose_config
-from troop.config.schema import Config
-from troop.core.judge import Verdict, run_seeds, trajectory
-from troop.core.world import core_distances
+from troop.core.judge import Verdict, run_seeds
 
 
-def run(overrides: list[str], seeds: range) -> tuple[Config, list[Verdict], float]:
-    """The config of `overrides`, the verdicts of `seeds` under it and the seconds they took."""
+def run(overrides: list[str], seeds: range) -> tuple[list[Verdict], float]:
+    """The verdicts of `seeds` under the config of `overrides` and the seconds they took."""
     config = compose_config(*overrides)
     started = time.perf_counter()
     verdicts = run_seeds(config, seeds)
-    return config, verdicts, time.perf_counter() - started
-
-
-def entered_parked(config: Config, seed: int) -> bool:
-    """Whether a vehicle already at its goal (it holds still there) was inside a core."""
-    scenario, positions, tally = trajectory(config, seed)
-    arrival = tally.arrival_step
-    for k, pose in enumerate(positions):  # (m, D) pose k
-        inside = core_distances(pose, scenario.world.obstacles_at(k)) < scenario.core_radius
-        if np.any(inside.any(axis=1) & (arrival >= 0) & (arrival <= k)):
-            return True
-    return False
+    return verdicts, time.perf_counter() - started
 
 
 def failed_seeds(verdicts: list[Verdict], seeds: range) -> list[int]:
@@ -56,7 +42,7 @@ def listed(seeds: list[int], at_most: int = 10) -> str:
 
 def report(overrides: list[str], seeds: range) -> None:
     """The figures of one setting, one per line."""
-    _, verdicts, seconds = run(overrides, seeds)
+    verdicts, seconds = run(overrides, seeds)
     n = len(verdicts)
     print(f"{' '.join(overrides)}: seeds {seeds.start}..{seeds.stop - 1} in {seconds:.1f} s")
     print(f"  success            {sum(v.success for v in verdicts)} of {n}")
@@ -86,13 +72,12 @@ def curve(sweep: str, overrides: list[str], seeds: range) -> None:
     )
     print("|---|---|---|---|---|---|")
     for value in values:
-        config, verdicts, _ = run([*overrides, f"{key}={value}"], seeds)
-        entered = [seed for seed, v in zip(seeds, verdicts, strict=True) if v.core_entries]
-        parked = sum(entered_parked(config, seed) for seed in entered)
+        verdicts, _ = run([*overrides, f"{key}={value}"], seeds)
+        parked = sum(v.parked_core_entries > 0 for v in verdicts)
         print(
             f"| {value} | {sum(v.success for v in verdicts)} of {n} "
             f"| {sum(not v.arrived for v in verdicts)} "
-            f"| {len(entered)} ({parked}) "
+            f"| {sum(v.core_entries > 0 for v in verdicts)} ({parked}) "
             f"| {sum(v.contacts > 0 for v in verdicts)} "
             f"| {listed(failed_seeds(verdicts, seeds))} |",
             flush=True,

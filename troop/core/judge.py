@@ -11,7 +11,7 @@ from troop.config.schema import Config
 from troop.core.loop import RunTally, min_separation, run_steps
 from troop.core.planners import make_planner
 from troop.core.scenario import Scenario, build_scenario
-from troop.core.world import core_distances
+from troop.core.world import World, core_distances
 
 
 @dataclass(frozen=True)
@@ -21,6 +21,7 @@ class Verdict:
     contacts: int  # poses at which some pair was closer than 2 vehicle radii
     min_core_clearance: float  # smallest distance to a centre, in widths, over the run
     core_entries: int  # poses at which some vehicle was inside a core
+    parked_core_entries: int  # of those, poses at which a vehicle already at its goal was in
 
     @property
     def success(self) -> bool:
@@ -30,23 +31,30 @@ class Verdict:
 def judge(scenario: Scenario, positions: np.ndarray, arrival_step: np.ndarray) -> Verdict:
     """(K+1, m, D) positions of a run of `scenario` -> its Verdict."""
     separation = np.array([min_separation(p) for p in positions])
-    world = scenario.world
-    if not len(world.obstacles):
-        clearance = np.full(len(positions), np.inf)
-    elif world.moving:  # against each obstacle where it is at that pose
-        clearance = np.array(
-            [core_distances(p, world.obstacles_at(k)).min() for k, p in enumerate(positions)]
-        )
-    else:
-        flat = core_distances(positions.reshape(-1, positions.shape[-1]), world.obstacles)
-        clearance = flat.reshape(len(positions), -1).min(axis=1)
+    clearance = vehicle_clearance(scenario.world, positions)  # (K+1, m)
+    inside = clearance < scenario.core_radius
+    parked = (arrival_step >= 0) & (np.arange(len(positions))[:, None] >= arrival_step)
     return Verdict(
         arrived=bool(np.all(arrival_step >= 0)),
         min_separation=float(separation.min()),
         contacts=int(np.sum(separation < 2 * scenario.vehicle_radius)),
-        min_core_clearance=float(clearance.min()),
-        core_entries=int(np.sum(clearance < scenario.core_radius)),
+        min_core_clearance=float(clearance.min()) if clearance.size else float("inf"),
+        core_entries=int(np.sum(inside.any(axis=1))),
+        parked_core_entries=int(np.sum((inside & parked).any(axis=1))),
     )
+
+
+def vehicle_clearance(world: World, positions: np.ndarray) -> np.ndarray:
+    """(K+1, m, D) positions -> (K+1, m) each vehicle's distance to the nearest obstacle centre
+    in its widths, against each obstacle where it is at that pose (inf without obstacles)."""
+    if not len(world.obstacles):
+        return np.full(positions.shape[:2], np.inf)
+    if world.moving:
+        return np.stack(
+            [core_distances(p, world.obstacles_at(k)).min(axis=1) for k, p in enumerate(positions)]
+        )
+    flat = core_distances(positions.reshape(-1, positions.shape[-1]), world.obstacles)
+    return flat.min(axis=1).reshape(positions.shape[:2])
 
 
 def trajectory(config: Config, seed: int) -> tuple[Scenario, np.ndarray, RunTally]:

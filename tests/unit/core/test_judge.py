@@ -38,8 +38,11 @@ def test_verdict_of_known_positions() -> None:
         contacts=1,
         min_core_clearance=pytest.approx(0.25),
         core_entries=2,
+        parked_core_entries=0,
     )
     assert not verdict.success
+    parked = judge(scenario, positions, np.array([1, -1]))  # vehicle 0 at its goal from pose 1
+    assert parked.core_entries == parked.parked_core_entries == 2
     arrived = judge(scenario, positions, np.array([3, 2]))
     assert arrived.arrived and not arrived.success  # arrived, but with a contact and cores
 
