@@ -174,7 +174,6 @@ class RangeSensing:
         self.sigma = np.zeros((holders, n))  # sigma_est of what is planned (estimate or prediction)
         self.estimate_sigma = np.zeros((holders, n))  # of the latest estimate (moving obstacles)
         self.last_step = np.full((holders, n), -2)  # step of the latest sighting
-        self.velocity = np.zeros((holders, n, dims))  # displacement of the estimate, in view
 
     def observe(self, k: int, positions: np.ndarray, obstacles: Obstacles) -> Perception:
         config = self.config
@@ -235,7 +234,7 @@ class RangeSensing:
         else:
             latest = sums / np.where(now, count, 1.0)[..., None]
         follow = (now & (self.last_step == k - 1))[..., None]
-        self.velocity = np.where(follow, latest - self.estimate, 0.0)
+        velocity = np.where(follow, latest - self.estimate, 0.0)  # 0 unless seen at k - 1
         self.estimate = np.where(now[..., None], latest, self.estimate)
         noise = self.config.position_noise / np.sqrt(np.maximum(count, 1))
         # the prediction 2 m_k - m_(k-1) has variance 4 sigma_k^2 + sigma_(k-1)^2
@@ -243,7 +242,7 @@ class RangeSensing:
         self.estimate_sigma = np.where(now, noise, self.estimate_sigma)
         self.sigma = np.where(follow[..., 0], predicted, self.estimate_sigma)
         self.last_step = np.where(now, k, self.last_step)
-        return self.estimate + np.where(now[..., None], self.velocity, 0.0)
+        return self.estimate + velocity
 
     def widened(self, widths: np.ndarray) -> np.ndarray:
         """v' = sqrt(v^2 + k sigma_est^2): (H, n), or the true (n,) widths without noise."""
