@@ -332,8 +332,9 @@ def pose_arrays(messages: list[Any]) -> tuple[np.ndarray, np.ndarray]:
 def cost_arrays(
     messages: list[Any], world: dict[str, Any]
 ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
-    """CostVectors messages -> vehicles (c,), terms {name: (K, c, N)} and chosen (K, c)."""
-    n = len(world["contour_angles"])
+    """CostVectors messages -> vehicles (c,), terms {name: (K, c, L)} and chosen (K, c): L is
+    the contour's N, or the number of entries a planner without one names in `decision`."""
+    n = decision_width(world)
     vehicles = np.asarray(world.get("cost_vehicles", []), dtype=np.intp)
     if messages:
         vehicles = np.array([v.vehicle for v in messages[0].vehicles], dtype=np.intp)
@@ -348,6 +349,13 @@ def cost_arrays(
         [v.chosen for message in messages for v in message.vehicles], dtype=np.intp
     ).reshape(shape[:2])
     return vehicles, terms, chosen
+
+
+def decision_width(world: dict[str, Any]) -> int:
+    """L: the entries of each logged term vector (troop.world `decision`, else the contour)."""
+    if "decision" in world:
+        return len(world["decision"]["entries"])
+    return len(world["contour_angles"])
 
 
 def per_pose(path: Path, topic: str, messages: list[Any], poses: list[Any]) -> list[Any]:

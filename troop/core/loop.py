@@ -13,8 +13,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
-from troop.config.schema import ClampAt, Config, PerturbationConfig
-from troop.core.behaviour import draw_perturbation, safe_distance_shift
+from troop.config.schema import ClampAt, Config
+from troop.core.behaviour import draw_perturbation
 from troop.core.geometry import unit_vectors
 from troop.core.planners.base import Plan, Planner
 from troop.core.scenario import Scenario
@@ -53,19 +53,22 @@ def advance(
     state: TroopState,
     plan: Plan,
     scenario: Scenario,
-    perturbation: PerturbationConfig,
+    planner: Planner,
     perturbation_rng: np.random.Generator,
 ) -> TroopState:
-    """Move every vehicle that has not arrived one step along its planned heading (eq. 14)."""
+    """Move every vehicle that has not arrived one step along its planned heading (eq. 14),
+    lambda_i times the plan's speed; perturb it; keep the planner's safe-distance rule."""
     moving = ~state.arrived
     angles = plan.headings
-    step = scenario.steps[:, None] * unit_vectors(angles)
-    lengths, offsets = draw_perturbation(perturbation_rng, scenario.steps, perturbation)
+    lengths = scenario.steps if plan.speeds is None else scenario.steps * plan.speeds
+    step = lengths[:, None] * unit_vectors(angles)
+    perturbation = planner.perturbation
+    extra, offsets = draw_perturbation(perturbation_rng, scenario.steps, perturbation)
     if perturbation.enabled:
-        step += lengths[:, None] * unit_vectors(angles + offsets)
+        step += extra[:, None] * unit_vectors(angles + offsets)
     positions = state.positions + np.where(moving[:, None], step, 0.0)
-    positions = safe_distance_shift(positions, moving, scenario.safe_distance)
-    if scenario.clamp_at is ClampAt.end:
+    positions = planner.keep_apart(positions, moving, scenario.safe_distance)
+    if clamp_at(scenario, planner) is ClampAt.end:
         positions = scenario.world.workspace.clamp(positions)
     return replace(
         state,
@@ -73,6 +76,11 @@ def advance(
         displacement=positions - state.positions,
         headings=np.where(moving, angles, state.headings),
     )
+
+
+def clamp_at(scenario: Scenario, planner: Planner) -> ClampAt:
+    """Where the loop clamps: the planner's own rule, else the scenario's."""
+    return scenario.clamp_at if planner.clamp_at is None else planner.clamp_at
 
 
 def min_separation(positions: np.ndarray) -> float:
@@ -97,7 +105,7 @@ def simulate(
     state = initial_state(scenario)
     k = 0
     while k < scenario.max_steps and not state.arrived.all():
-        if scenario.clamp_at is ClampAt.start:
+        if clamp_at(scenario, planner) is ClampAt.start:
             state = replace(state, positions=world.workspace.clamp(state.positions))
         obstacles = world.obstacles_at(k)
         perception = sensor.observe(k, state.positions, obstacles)
@@ -106,7 +114,7 @@ def simulate(
         seconds = time.perf_counter() - started
         separation = min_separation(state.positions)
         yield StepRecord(k, state, plan.costs, separation, seconds, obstacles, perception)
-        state = advance(state, plan, scenario, planner.perturbation, perturbation_rng)
+        state = advance(state, plan, scenario, planner, perturbation_rng)
         state = mark_arrivals(state, scenario, k + 1)
         k += 1
     obstacles = world.obstacles_at(k)

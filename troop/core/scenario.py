@@ -134,10 +134,10 @@ def check_steps(workspace: Workspace, step_range: list[float]) -> None:
         )
 
 
-def check_contour(scenario: Scenario, contour: Contour) -> None:
-    """The planner's contour radius is at most the workspace's longest side."""
+def check_contour(scenario: Scenario, contour: Contour | None) -> None:
+    """The planner's contour radius (if it samples one) is at most the workspace's longest side."""
     side = workspace_size(scenario.world.workspace)
-    if contour.radius > side:
+    if contour is not None and contour.radius > side:
         raise ScenarioError(
             f"planner.contour_radius: expected at most the workspace's longest side {side:g}, "
             f"got {contour.radius:g}"

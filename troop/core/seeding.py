@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-PURPOSES = ("obstacles", "speeds", "perturbation", "layout", "obstacle_motion", "sensing")
+PURPOSES = ("obstacles", "speeds", "perturbation", "layout", "obstacle_motion", "sensing", "escape")
 
 
 def stream(seed: int, purpose: str) -> np.random.Generator:

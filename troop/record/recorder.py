@@ -34,7 +34,8 @@ class RunHeader:
     """Everything static about a run, for every recorder."""
 
     scenario: Scenario  # the world and the troop
-    contour: Contour  # the directions the logged cost vectors are indexed by
+    contour: Contour | None  # the directions the logged cost vectors are indexed by (None:
+    # a planner without a contour, whose troop.world `decision` names the entries)
     planner_metadata: dict[str, Any]  # the planner's parameters for troop.world (log_metadata)
     obstacle_map: ObstacleMap
     config: dict[str, Any]  # the resolved config (without Hydra's section), as logged

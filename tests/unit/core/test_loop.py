@@ -154,7 +154,7 @@ def test_advance_moves_along_the_planned_heading_by_the_vehicles_step(
     plan = planner.plan(state.positions, state.predicted, scenario.targets, perception)
     plan = replace(plan, headings=np.array([0.0, 0.5 * math.pi]))
     rng = np.random.default_rng(0)
-    moved = advance(state, plan, scenario, config.planner.perturbation, rng)
+    moved = advance(state, plan, scenario, planner, rng)
     lam = scenario.steps
     assert lam[0] != lam[1]  # random speeds, one per vehicle
     np.testing.assert_allclose(moved.positions[0], [lam[0], 0.0], atol=1e-12)

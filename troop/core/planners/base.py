@@ -1,7 +1,10 @@
 """The planner interface: at every pose the loop asks a planner where each vehicle heads.
 
 A planner is built from its config (one schema per option of the `planner` config group, see
-`troop.core.planners.make_planner`) and answers `plan` for the whole troop at once.
+`troop.core.planners.make_planner`) and answers `plan` for the whole troop at once. Its decision
+data are four term vectors per vehicle (`CostTerms`, logged as troop.CostVectors): a sampling
+planner's cost over its N contour directions; any other planner says in `log_metadata()["decision"]`
+(`DECISION_KINDS`) what its L entries are.
 """
 
 from __future__ import annotations
@@ -11,14 +14,21 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from troop.config.schema import PerturbationConfig
+from troop.config.schema import ClampAt, PerturbationConfig
+from troop.core.behaviour import safe_distance_shift
 from troop.core.sensing import Perception
 from troop.core.world import Obstacles
+
+DECISION_KINDS = {  # log_metadata()["decision"]["kind"] of a planner without a contour
+    "potential": ("U", "dU/dx", "dU/dy"),  # each term's potential and gradient at the pose
+    "velocity": ("vx", "vy"),  # goal: preferred velocity; composite: the one chosen
+}
 
 
 @dataclass(frozen=True)
 class CostTerms:
-    """The weighted terms of every vehicle's sampled directions, each (m, N)."""
+    """The weighted terms of every vehicle's decision, each (m, L): a sampling planner's costs
+    over its N contour directions (L = N), or the entries its `decision` metadata names."""
 
     goal: np.ndarray  # w2 * g
     obstacle: np.ndarray  # w1 * M_p
@@ -37,6 +47,7 @@ class Plan:
 
     headings: np.ndarray  # (m,) angle of each vehicle's chosen direction of motion
     costs: CostTerms  # the decision data the recorders log (Figs. 7 and 8)
+    speeds: np.ndarray | None = None  # (m,) fraction of lambda_i in [0, 1] (None: all 1)
 
 
 @dataclass(frozen=True)
@@ -48,8 +59,27 @@ class Contour:
 
 
 class Planner(Protocol):
-    contour: Contour  # what its cost vectors are indexed by
-    perturbation: PerturbationConfig  # Steps 13-14, applied by the loop after the planner's step
+    @property
+    def contour(self) -> Contour | None:
+        """What its cost vectors are indexed by (None: not a sampling planner)."""
+        ...
+
+    @property
+    def perturbation(self) -> PerturbationConfig:
+        """Steps 13-14, applied by the loop after the planner's step."""
+        ...
+
+    @property
+    def clamp_at(self) -> ClampAt | None:
+        """Where the loop clamps into the workspace (None: the scenario's `clamp_at`)."""
+        ...
+
+    def keep_apart(
+        self, positions: np.ndarray, movable: np.ndarray, safe_distance: float
+    ) -> np.ndarray:
+        """The reactive safe-distance rule (Step 10) the loop applies after motion and
+        perturbation: positions (m, D), movable (m,) -> (m, D)."""
+        ...
 
     def plan(
         self,
@@ -70,3 +100,15 @@ class Planner(Protocol):
     def log_metadata(self) -> dict[str, Any]:
         """Its parameters, as the log's troop.world metadata holds them (JSON values)."""
         ...
+
+
+class TroopRules:
+    """What a planner that keeps the scenario's rules inherits: the all-pairs safe-distance shift
+    (`troop.core.behaviour.safe_distance_shift`) and the scenario's clamp."""
+
+    clamp_at: ClampAt | None = None
+
+    def keep_apart(
+        self, positions: np.ndarray, movable: np.ndarray, safe_distance: float
+    ) -> np.ndarray:
+        return safe_distance_shift(positions, movable, safe_distance)

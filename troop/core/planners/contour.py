@@ -17,7 +17,7 @@ from scipy.spatial import cKDTree
 from troop.config.schema import ContourPlannerConfig, GoalCost, ObstacleCombine
 from troop.core.geometry import unit_vectors
 from troop.core.peaks import peaks_on_contour
-from troop.core.planners.base import Contour, CostTerms, Plan
+from troop.core.planners.base import Contour, CostTerms, Plan, TroopRules
 from troop.core.sensing import KnownObstacles, Perception
 from troop.core.world import Obstacles, obstacle_map
 
@@ -168,7 +168,7 @@ def contour_costs(
     return CostTerms(goal, obstacle, neighbour, composite)
 
 
-class ContourPlanner:
+class ContourPlanner(TroopRules):
     """Steps 1-5 for the whole troop: score the contour, head for its cheapest point."""
 
     def __init__(self, config: ContourPlannerConfig) -> None:
