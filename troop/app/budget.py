@@ -23,6 +23,7 @@ from troop.config.schema import (
     Config,
     ContourPlannerConfig,
     CostSelection,
+    LiteralPlannerConfig,
     ObstacleMotion,
     SensingMemory,
     Viewer,
@@ -82,7 +83,9 @@ def estimate(config: Config) -> list[Term]:
     m = n_vehicles(config)
     n = scenario.obstacles.count + len(scenario.obstacles.fixed)
     directions = (
-        config.planner.n_directions if isinstance(config.planner, ContourPlannerConfig) else 1
+        config.planner.n_directions
+        if isinstance(config.planner, (ContourPlannerConfig, LiteralPlannerConfig))
+        else 1
     )
     c = cost_vehicles(config, m)
     vehicles = (

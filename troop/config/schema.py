@@ -99,6 +99,23 @@ class ContourPlannerConfig(PlannerConfig):
 
 
 @dataclass
+class LiteralPlannerConfig(PlannerConfig):
+    """The paper's pseudo-code read as written (Section 4.1, Steps 1-16): obstacle and goal terms
+    only, Step 10 on consecutive pairs, clamping at the start of each step."""
+
+    n_directions: int = field(metadata=rules(at_least(3), counted))  # N: points, theta_m = m*2*pi/N
+    contour_radius: float = field(metadata=rules(positive))  # r: radius of the sampled contour
+    w_obstacle: float = field(metadata=rules(nonnegative))  # w1
+    obstacle_combine: ObstacleCombine  # sum (eq. 12) or max ("the furthest obstacle distance")
+    obstacle_cutoff: float | None = field(metadata=rules(optional(positive)))  # drop obstacles
+    # farther than r + this many v_i (null: never)
+    w_goal: float = field(metadata=rules(nonnegative))  # w2
+    goal_cost: GoalCost
+    shift: float = field(metadata=rules(positive))  # Step 10: x_i moves this far along one axis
+    perturbation: PerturbationConfig
+
+
+@dataclass
 class BoxConfig:
     lower: list[float] = field(metadata=rules(point))  # [xmin, ymin]
     upper: list[float] = field(metadata=rules(point))  # [xmax, ymax]

@@ -1,5 +1,6 @@
 """Behaviours applied after the planner's step: perturbation (Steps 13-14) and the
-reactive safe-distance rule (Steps 8-12)."""
+reactive safe-distance rule (Steps 8-12): troop's all-pairs split shift and the pseudo-code's
+consecutive pairs."""
 
 from __future__ import annotations
 
@@ -62,4 +63,29 @@ def safe_distance_shift(
     moved = positions.copy()
     np.add.at(moved, (i, axis), -amount * share_i)
     np.add.at(moved, (j, axis), amount * share_j)
+    return moved
+
+
+def consecutive_pair_shift(
+    positions: np.ndarray, movable: np.ndarray, safe_distance: float, shift: float
+) -> np.ndarray:
+    """The pseudo-code's Step 10 as written: for i = 0..m-2 in order, when
+    ||x_i - x_{i+1}|| <= safe_distance, x_i alone moves `shift` along the axis of the larger
+    separation, away from x_{i+1}.
+
+    Positions (m, D), movable (m,): a vehicle parked at its goal is not moved (so Step 9's "while
+    not both at their goal" holds whenever x_i moves). Pair i reads x_i and x_{i+1}, which no
+    earlier pair moves (pair i-1 moves x_{i-1} alone), so every pair reads the positions as given
+    and all are applied at once. Ties go to the lowest axis (x); a coincident pair moves x_i
+    toward -x. safe_distance 0 switches the rule off.
+    """
+    if safe_distance <= 0.0 or len(positions) < 2:
+        return positions
+    diff = positions[1:] - positions[:-1]  # (m-1, D) from x_i to x_{i+1}
+    close = (np.linalg.norm(diff, axis=1) <= safe_distance) & movable[:-1]
+    rows = np.flatnonzero(close)
+    axis = np.argmax(np.abs(diff[rows]), axis=1)
+    away = np.where(diff[rows, axis] < 0.0, 1.0, -1.0)  # opposite to x_{i+1}
+    moved = positions.copy()
+    moved[rows, axis] += shift * away
     return moved
