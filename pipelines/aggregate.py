@@ -10,8 +10,10 @@ for a run without one). Its metrics come from its `metrics.json` when that may b
 beside it). The swept parameters are the overrides in `.hydra/overrides.yaml`, their values
 taken from the run's own logged config. Failed, incomplete or corrupt runs stay in `runs.*` with
 their reason; a bad sidecar file (metrics.json, run.json, failed.json, timing.json,
-overrides.yaml) never stops the others' rows; `summary.*` is computed over complete runs,
-grouped by the swept parameters other than `seed`.
+overrides.yaml, hydra.yaml) never stops the others' rows; `summary.*` is computed over complete
+runs, grouped by the swept parameters other than `seed`. Each run's config-group choices (the
+planner, scenario, sensing... it composed, overridden or not) are its `choices.<group>` columns,
+from Hydra's `.hydra/hydra.yaml` (`hydra.runtime.choices`).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import math
 import os
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import pandas as pd
 import yaml
@@ -52,6 +54,8 @@ NUMERIC = (
     "planner_ms_per_step",
 )
 RATES = ("success", "all_arrived")
+CHOICE = "choices."  # the prefix of the config-group choice columns: choices.planner
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml if there: hydra.yaml is long
 
 
 def find_runs(paths: list[Path]) -> list[Path]:
@@ -84,6 +88,23 @@ def overrides(folder: Path) -> dict[str, Any]:
         if not key.startswith("hydra"):
             found[key] = override_value(value)
     return found
+
+
+def choices(folder: Path) -> dict[str, str]:
+    """The config-group choices the job composed (Hydra's own groups aside), as columns
+    `choices.<group>`: {"choices.planner": "paper", ...}; none from a bad hydra.yaml."""
+    try:
+        data = yaml.load((folder / ".hydra" / "hydra.yaml").read_bytes(), Loader=YAML_LOADER)
+    except (OSError, ValueError, yaml.YAMLError):
+        return {}
+    found = lookup(data, "hydra.runtime.choices") if isinstance(data, dict) else None
+    if not isinstance(found, dict):
+        return {}
+    return {
+        f"{CHOICE}{group}": str(choice)
+        for group, choice in found.items()
+        if str(group).partition("/")[0] != "hydra" and choice is not None
+    }
 
 
 def override_value(text: str) -> Any:
@@ -236,15 +257,28 @@ def summary_table(runs: pd.DataFrame, overridden: list[str]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def aggregate(paths: list[Path], out: Path | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Write runs.* and summary.* (parquet and CSV) into `out` (default: the one folder given)."""
+class Runs(NamedTuple):
+    folders: list[Path]  # the run folders, sorted
+    table: pd.DataFrame  # one row per folder (run_row), with its choices.<group> columns
+    swept: list[str]  # the overridden keys, sorted
+
+
+def runs_table(paths: list[Path]) -> Runs:
+    """The runs at or below `paths` (LogError if there are none) and their table."""
     folders = find_runs(paths)
     if not folders:
         raise LogError(f"{', '.join(map(str, paths))}: no run folders (run.mcap or .hydra/)")
     swept_by_run = {folder: overrides(folder) for folder in folders}
     keys = sorted({key for values in swept_by_run.values() for key in values})
-    rows = [run_row(f, {k: swept_by_run[f].get(k) for k in keys}) for f in folders]
-    runs = table_of(rows)
+    rows = [
+        {**run_row(f, {k: swept_by_run[f].get(k) for k in keys}), **choices(f)} for f in folders
+    ]
+    return Runs(folders, table_of(rows), keys)
+
+
+def aggregate(paths: list[Path], out: Path | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Write runs.* and summary.* (parquet and CSV) into `out` (default: the one folder given)."""
+    folders, runs, keys = runs_table(paths)
     summary = summary_table(runs, keys)
     out = out or (paths[0] if len(paths) == 1 and paths[0].is_dir() else common_parent(folders))
     try:
