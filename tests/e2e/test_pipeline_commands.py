@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from support.cli import Cli
 
-STAGES = ("read", "metrics", "aggregate", "recover")
+STAGES = ("read", "metrics", "aggregate", "recover", "compare")
 
 
 @pytest.mark.parametrize("stage", STAGES)
