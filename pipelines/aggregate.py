@@ -8,12 +8,14 @@ A run is a folder that holds `run.mcap` or Hydra's `.hydra/`; a sweep job that f
 for a run without one). Its metrics come from its `metrics.json` when that may be reused
 (pipelines.metrics.cached: computed from these very files), else from the log (and are written
 beside it). The swept parameters are the overrides in `.hydra/overrides.yaml`, their values
-taken from the run's own logged config. Failed, incomplete or corrupt runs stay in `runs.*` with
-their reason; a bad sidecar file (metrics.json, run.json, failed.json, timing.json,
-overrides.yaml, hydra.yaml) never stops the others' rows; `summary.*` is computed over complete
-runs, grouped by the swept parameters other than `seed`. Each run's config-group choices (the
-planner, scenario, sensing... it composed, overridden or not) are its `choices.<group>` columns,
-from Hydra's `.hydra/hydra.yaml` (`hydra.runtime.choices`).
+taken from the run's own logged config (for a run without metrics, from the config Hydra
+composed for it, `.hydra/config.yaml`, which also gives its `scenario` name). Each run's
+config-group choices (the planner, scenario, sensing... it composed, overridden or not) are its
+`choices.<group>` columns, from `.hydra/hydra.yaml` (`hydra.runtime.choices`). Failed,
+incomplete or corrupt runs stay in `runs.*` with their reason; a bad sidecar file (metrics.json,
+run.json, failed.json, timing.json, overrides.yaml, hydra.yaml, config.yaml) never stops the
+others' rows; `summary.*` is computed over complete runs, grouped by the swept parameters other
+than `seed`.
 """
 
 from __future__ import annotations
@@ -74,12 +76,17 @@ def find_runs(paths: list[Path]) -> list[Path]:
     return sorted(found)
 
 
+def read_yaml(path: Path) -> Any:
+    """The YAML document at `path`; None if it cannot be read."""
+    try:
+        return yaml.load(path.read_bytes(), Loader=YAML_LOADER)
+    except (OSError, ValueError, yaml.YAMLError):
+        return None
+
+
 def overrides(folder: Path) -> dict[str, Any]:
     """The job's own overrides (`key=value`), without Hydra's; none from a bad file."""
-    try:
-        lines = yaml.safe_load((folder / ".hydra" / "overrides.yaml").read_bytes()) or []
-    except (OSError, ValueError, yaml.YAMLError):
-        return {}
+    lines = read_yaml(folder / ".hydra" / "overrides.yaml") or []
     if not isinstance(lines, list):
         return {}
     found = {}
@@ -93,10 +100,7 @@ def overrides(folder: Path) -> dict[str, Any]:
 def choices(folder: Path) -> dict[str, str]:
     """The config-group choices the job composed (Hydra's own groups aside), as columns
     `choices.<group>`: {"choices.planner": "paper", ...}; none from a bad hydra.yaml."""
-    try:
-        data = yaml.load((folder / ".hydra" / "hydra.yaml").read_bytes(), Loader=YAML_LOADER)
-    except (OSError, ValueError, yaml.YAMLError):
-        return {}
+    data = read_yaml(folder / ".hydra" / "hydra.yaml")
     found = lookup(data, "hydra.runtime.choices") if isinstance(data, dict) else None
     if not isinstance(found, dict):
         return {}
@@ -130,19 +134,30 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     row: dict[str, Any] = {"run": str(folder)}
     failure = read_failure(folder)
     if failure is not None:
-        return {**row, **swept, "status": "failed", "reason": failure, "verified": False}
+        return {**row, **composed(folder, swept), "status": "failed", "reason": failure}
     try:
         verified, summary = verified_metrics(folder)
     except LogError as error:  # failed; incomplete if it stopped before its first step
-        return {**row, **swept, "status": error.status, "reason": str(error), "verified": False}
+        return {**row, **composed(folder, swept), "status": error.status, "reason": str(error)}
     except Exception as error:  # a log this version cannot summarise: its row, not a crash
         reason = f"{folder}: cannot be summarised ({type(error).__name__}: {error})"
-        return {**row, **swept, "status": "failed", "reason": reason, "verified": False}
+        return {**row, **composed(folder, swept), "status": "failed", "reason": reason}
     config = summary.pop("config")
     summary.pop("inputs", None)
     summary = {k: json.dumps(v) if isinstance(v, list) else v for k, v in summary.items()}
     values = {key: swept_value(lookup(config, key), swept[key]) for key in swept}
     return {**row, **values, **summary, **row, "verified": verified}  # its folder now, if moved
+
+
+def composed(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
+    """A run without metrics: its swept values and scenario name from the config Hydra composed
+    for it (`.hydra/config.yaml`; the overrides' own values where that does not say), and
+    `verified` False."""
+    config = read_yaml(folder / ".hydra" / "config.yaml")
+    config = config if isinstance(config, dict) else {}
+    values = {key: swept_value(lookup(config, key), swept[key]) for key in swept}
+    name = lookup(config, "scenario.name")
+    return {**values, **({} if name is None else {"scenario": name}), "verified": False}
 
 
 def swept_value(logged: Any, override: Any) -> Any:

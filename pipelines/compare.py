@@ -4,8 +4,8 @@
 
 The runs are the aggregate's (`pipelines.aggregate.runs_table`: every run folder below the paths,
 its metrics reused or computed, failed and incomplete runs kept with their reason). They are split
-by scenario (`scenario.name`; for a run without metrics, the name its `.hydra/config.yaml`
-composed) and grouped, within each, by the planner and every other swept choice that takes more
+by scenario (`scenario.name`; for a run without metrics, the name in its `.hydra/config.yaml`)
+and grouped, within each, by the planner and every other swept choice that takes more
 than one value over all the runs given (`seed` aside): a config group by the name of its choice
 (the run's `choices.<group>`), any other override by its logged value. One row per combination;
 its rates and means are over its complete runs (defined in `pipelines.compare_report`), and every
@@ -19,7 +19,6 @@ file names (`no_scenario_name` for runs whose scenario nothing records).
 from __future__ import annotations
 
 import argparse
-import math
 import re
 import sys
 from functools import partial
@@ -27,10 +26,9 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import yaml
 
 from pipelines import aggregate
-from pipelines.aggregate import CHOICE, YAML_LOADER, lookup, runs_table, write_table
+from pipelines.aggregate import CHOICE, runs_table, write_table
 from pipelines.compare_figure import comparison_figure
 from pipelines.compare_report import markdown
 from pipelines.drawing import save
@@ -53,30 +51,13 @@ NOT_KNOWN = "(not known)"  # the scenario of a run whose name nothing records
 
 
 def scenario_names(runs: pd.DataFrame) -> pd.Series:
-    """Each run's scenario.name: its metrics' when it has them, else its `.hydra/config.yaml`'s,
-    else the name of its scenario choice; NOT_KNOWN when none of these says."""
-    return pd.Series([scenario_of(row) for row in runs.to_dict("records")], index=runs.index)
-
-
-def scenario_of(row: dict[Any, Any]) -> str:
-    measured = known(row.get("metrics_version")) and known(row.get("scenario"))
-    name = str(row["scenario"]) if measured else composed_name(Path(str(row["run"])))
-    choice = row.get(f"{CHOICE}scenario")
-    return name or (str(choice) if known(choice) else NOT_KNOWN)
-
-
-def known(value: Any) -> bool:
-    return value is not None and not (isinstance(value, float) and math.isnan(value))
-
-
-def composed_name(folder: Path) -> str | None:
-    """scenario.name in the config Hydra composed for the job (.hydra/config.yaml), if readable."""
-    try:
-        config = yaml.load((folder / ".hydra" / "config.yaml").read_bytes(), Loader=YAML_LOADER)
-    except (OSError, ValueError, yaml.YAMLError):
-        return None
-    name = lookup(config, "scenario.name") if isinstance(config, dict) else None
-    return None if name is None else str(name)
+    """Each run's scenario.name (the aggregate's `scenario`: from its metrics, or for a run
+    without them from the config Hydra composed), else the name of its scenario choice;
+    NOT_KNOWN when neither says."""
+    none = pd.Series(None, index=runs.index, dtype=object)
+    names = runs.get("scenario", none).astype(object)
+    names = names.where(names.notna(), runs.get(f"{CHOICE}scenario", none))
+    return names.where(names.notna(), NOT_KNOWN).astype(str)
 
 
 def comparison_keys(runs: pd.DataFrame, swept: list[str]) -> list[str]:

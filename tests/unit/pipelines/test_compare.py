@@ -263,35 +263,39 @@ def test_the_keys_are_the_planner_and_the_other_choices_that_vary() -> None:
     assert comparison_keys(just_one, ["seed"]) == ["choices.planner"]  # always the planner
 
 
-def hydra_files(folder: Path, planner: str, scenario_name: str | None = None) -> None:
-    """What Hydra writes for a job: its overrides, its choices, and (for a failed job, whose
-    scenario nothing else records) its composed config."""
+def hydra_files(folder: Path, planner: str, overrides: str = "", config: str = "") -> None:
+    """What Hydra writes for a job: its overrides (`planner=...`, `seed=0` and `overrides`), its
+    choices, and its composed config (`config`, YAML)."""
     hydra = folder / ".hydra"
     hydra.mkdir(parents=True, exist_ok=True)
-    (hydra / "overrides.yaml").write_text(f"- planner={planner}\n- seed=0\n")
+    (hydra / "overrides.yaml").write_text(f"- planner={planner}\n- seed=0\n{overrides}")
     (hydra / "hydra.yaml").write_text(
         "hydra:\n  runtime:\n    choices:\n"
         f"      planner: {planner}\n      scenario: hand\n      hydra/launcher: basic\n"
     )
-    if scenario_name is not None:
-        (hydra / "config.yaml").write_text(f"scenario:\n  name: {scenario_name}\n")
+    (hydra / "config.yaml").write_text(config)
 
 
 def test_compare_of_run_folders_counts_the_failed_job_under_its_choice(tmp_path: Path) -> None:
     sweep = tmp_path / "sweep"
     scenario = hand_scenario(np.array([[0.0, 0.0]]), np.array([[2.0, 0.0]]), NO_OBSTACLES)
     poses = np.array([[[0.0, 0.0]], [[1.0, 0.0]], [[2.0, 0.0]]])  # arrives at k = 2
-    write_log(sweep / "a", scenario, poses, overrides=["planner=paper", "seed=0"])
-    hydra_files(sweep / "a", "paper")
-    failed = sweep / "b"
-    hydra_files(failed, "passino", scenario_name="hand")
+    write_log(sweep / "a", scenario, poses)  # its logged config: w_neighbour 1
+    hydra_files(sweep / "a", "paper", overrides="- planner.w_neighbour=1\n")
+    failed = sweep / "b"  # w_neighbour not overridden: the composed config's, as is its scenario
+    hydra_files(failed, "passino", config="scenario: {name: hand}\nplanner: {w_neighbour: 2.0}\n")
     (failed / "failed.json").write_text(json.dumps({"error": "ValueError: boom"}))
     assert choices(failed) == {"choices.planner": "passino", "choices.scenario": "hand"}
     runs, written = compare([sweep])
     assert runs["choices.planner"].tolist() == ["paper", "passino"]
+    assert runs["scenario"].tolist() == ["hand", "hand"]
+    assert runs["planner.w_neighbour"].tolist() == [1.0, 2.0]
     assert written == {"hand": sweep / "compare" / "hand.md"}
     table = pd.read_csv(sweep / "compare" / "hand.csv")
-    assert table["planner"].tolist() == ["paper", "passino"]
+    assert table[["planner", "planner.w_neighbour"]].to_numpy().tolist() == [
+        ["paper", 1.0],
+        ["passino", 2.0],
+    ]
     assert table[["runs", "complete", "failed"]].to_numpy().tolist() == [[1, 1, 0], [1, 0, 1]]
     assert table.loc[0, "makespan_mean"] == 2
     pd.testing.assert_frame_equal(pd.read_parquet(sweep / "compare" / "hand.parquet"), table)
