@@ -22,6 +22,7 @@ class Verdict:
     min_core_clearance: float  # smallest distance to a centre, in widths, over the run
     core_entries: int  # poses at which some vehicle was inside a core
     parked_core_entries: int  # of those, poses at which a vehicle already at its goal was in
+    mean_path_ratio: float  # path ratio of the vehicles that arrived, averaged (nan: none did)
 
     @property
     def success(self) -> bool:
@@ -41,7 +42,28 @@ def judge(scenario: Scenario, positions: np.ndarray, arrival_step: np.ndarray) -
         min_core_clearance=float(clearance.min()) if clearance.size else float("inf"),
         core_entries=int(np.sum(inside.any(axis=1))),
         parked_core_entries=int(np.sum((inside & parked).any(axis=1))),
+        mean_path_ratio=mean_or_nan(
+            path_ratios(positions, scenario.targets, arrival_step >= 0, scenario.goal_tolerance)
+        ),
     )
+
+
+def path_ratios(
+    positions: np.ndarray, targets: np.ndarray, arrived: np.ndarray, goal_tolerance: float | None
+) -> np.ndarray:
+    """(K+1, m, D) positions, (m, D) targets, (m,) arrived -> (m,) each vehicle's path length
+    over the straight distance it had to cover (start to goal less the tolerance, as
+    pipelines.metrics); nan for a vehicle that did not arrive or started within the tolerance."""
+    path = np.linalg.norm(np.diff(positions, axis=0), axis=-1).sum(axis=0)
+    straight = np.linalg.norm(positions[0] - targets, axis=-1) - (goal_tolerance or 0.0)
+    ratio = path / np.where(straight > 0, straight, np.inf)
+    return np.where(arrived & (straight > 0), ratio, np.nan)
+
+
+def mean_or_nan(values: np.ndarray) -> float:
+    """The mean of the values that are not nan; nan when none is."""
+    kept = values[~np.isnan(values)]
+    return float(kept.mean()) if kept.size else float("nan")
 
 
 def vehicle_clearance(world: World, positions: np.ndarray) -> np.ndarray:

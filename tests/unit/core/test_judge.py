@@ -5,14 +5,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
-from support.hand_log import NO_OBSTACLES, hand_scenario
+from support.hand_log import NO_OBSTACLES, hand_scenario, write_log
 from support.runs import simulated
 
+from pipelines.metrics import StuckRule, metrics
 from troop.config.schema import Config
-from troop.core.judge import Verdict, judge, run_seeds, trajectory
+from troop.core.judge import Verdict, judge, path_ratios, run_seeds, trajectory
 from troop.core.scenario import build_scenario
 from troop.core.world import Obstacles
 
@@ -39,6 +41,7 @@ def test_verdict_of_known_positions() -> None:
         min_core_clearance=pytest.approx(0.25),
         core_entries=2,
         parked_core_entries=0,
+        mean_path_ratio=pytest.approx(8.0 / 7.5),  # vehicle 0: 4 + 0.5 + 3.5 over 8 - 0.5
     )
     assert not verdict.success
     parked = judge(scenario, positions, np.array([1, -1]))  # vehicle 0 at its goal from pose 1
@@ -58,6 +61,45 @@ def test_a_clean_run_succeeds_and_without_obstacles_clearance_is_infinite() -> N
     assert verdict.min_core_clearance == math.inf
     assert verdict.success
     assert not judge(scenario, positions, np.array([1, -1])).success  # one did not arrive
+
+
+def test_path_ratio_is_the_path_over_the_distance_less_the_tolerance() -> None:
+    # vehicle 0: (0,0) -> (3,0) -> (3,4), 7 along a straight 5 - 1; vehicle 1 never arrives;
+    # vehicle 2 starts within the tolerance of its goal (nothing to cover)
+    positions = np.array(
+        [
+            [[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]],
+            [[3.0, 0.0], [11.0, 0.0], [20.0, 0.0]],
+            [[3.0, 4.0], [12.0, 0.0], [20.0, 0.0]],
+        ]
+    )
+    targets = np.array([[3.0, 4.0], [30.0, 0.0], [20.5, 0.0]])
+    arrived = np.array([True, False, True])
+    ratios = path_ratios(positions, targets, arrived, goal_tolerance=1.0)
+    np.testing.assert_allclose(ratios, [7.0 / 4.0, np.nan, np.nan])
+    np.testing.assert_allclose(path_ratios(positions, targets, arrived, None)[0], 7.0 / 5.0)
+
+
+def test_the_judges_mean_path_ratio_is_the_metrics_stages(tmp_path: Path) -> None:
+    # vehicle 0 arrives (within 0.5 of (3, 1)) after a detour, vehicle 1 arrives straight,
+    # vehicle 2 never does: the tuning objective and the comparison tables agree
+    scenario = hand_scenario(
+        np.array([[0.0, 0.0], [0.0, 5.0], [0.0, -5.0]]),
+        np.array([[3.0, 1.0], [2.0, 5.0], [9.0, -5.0]]),
+        NO_OBSTACLES,
+    )
+    poses = np.array(
+        [
+            [[0.0, 0.0], [0.0, 5.0], [0.0, -5.0]],
+            [[1.0, -1.0], [1.0, 5.0], [1.0, -5.0]],
+            [[2.0, 0.0], [1.6, 5.0], [2.0, -5.0]],
+            [[3.0, 0.6], [1.6, 5.0], [2.0, -5.0]],
+        ]
+    )
+    verdict = judge(scenario, poses, np.array([3, 2, -1]))
+    logged = metrics(write_log(tmp_path / "run", scenario, poses), StuckRule(3, 0.5))
+    assert verdict.mean_path_ratio == pytest.approx(logged["mean_path_ratio"], rel=1e-12)
+    assert verdict.mean_path_ratio > 1.0
 
 
 def test_trajectory_is_the_simulated_run_of_the_config(
