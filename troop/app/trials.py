@@ -18,6 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from troop.app.configs import load_config, unbuilt
+from troop.app.preflight import one_line
 from troop.config.rules import validate
 from troop.config.schema import Config
 from troop.config.tuning import TuneConfig
@@ -57,7 +58,14 @@ def scenario_overrides(overrides: list[str], planner: str, scenario: str) -> lis
 
 def scenario_config(config_name: str, overrides: list[str], planner: str, scenario: str) -> Config:
     """The checked config of one tuning scenario's runs. Raises UserError."""
-    return load_config(compose(config_name, scenario_overrides(overrides, planner, scenario)))
+    try:
+        cfg = compose(config_name, scenario_overrides(overrides, planner, scenario))
+    except Exception as error:  # Hydra's composition errors, as one line
+        message = one_line(error)
+        if message is None:
+            raise
+        raise UserError(f"scenario={scenario}: {message}") from None
+    return load_config(cfg)
 
 
 def trial_score(cfg: DictConfig, config_name: str, overrides: list[str], planner: str) -> Score:
@@ -168,8 +176,7 @@ def summary(folder: Path) -> str:
     records = trial_records(folder)
     failed = sum(r["state"] == "failed" for r in records)
     best = best_record(records)
-    if best is None:
-        return f"tuning {folder}: {len(records)} trials, all failed"
+    assert best is not None  # (with none, the sweeper stops the tuning before it ends)
     return (
         f"tuning {folder}: {len(records)} trials ({failed} failed); best trial {best['trial']}: "
         f"{values_text(best)}; `python -m troop.tuned {folder}` writes its planner config"
