@@ -25,8 +25,8 @@ from troop.core.judge import Verdict, mean_or_nan
 @dataclass(frozen=True)
 class Score:
     success: float  # s: the share of successful runs over every scenario and seed
-    path_ratio: float  # r: the mean over scenarios of each one's mean over runs (inf: no
-    # vehicle arrived anywhere)
+    path_ratio: float  # r: the mean over scenarios of each one's mean over its runs (a run's:
+    # over its vehicles that arrived; a run or scenario without arrivals is left out; inf: none)
     runs: int  # R
     objective: float  # J = s - r / (1 + r) / (2 R), maximised
 
@@ -41,9 +41,7 @@ def score(verdicts: Sequence[Sequence[Verdict]]) -> Score:
     """The Score of one trial from each scenario's verdicts (one per seed, the same seeds)."""
     runs = sum(len(scenario) for scenario in verdicts)
     successes = sum(v.success for scenario in verdicts for v in scenario)
-    per_scenario = [
-        mean_or_nan(np.array([v.mean_path_ratio for v in scenario])) for scenario in verdicts
-    ]
+    per_scenario = [mean_or_nan(np.array([v.mean_path_ratio for v in s])) for s in verdicts]
     ratio = mean_or_nan(np.array(per_scenario))
-    ratio = math.inf if math.isnan(ratio) else ratio
+    ratio = math.inf if math.isnan(ratio) else ratio  # no vehicle arrived: the worst
     return Score(successes / runs, ratio, runs, objective(successes, runs, ratio))
