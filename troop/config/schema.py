@@ -116,6 +116,25 @@ class LiteralPlannerConfig(PlannerConfig):
 
 
 @dataclass
+class KhatibPlannerConfig(PlannerConfig):
+    """Khatib's (1986) potential field, descended lambda_i per step (`planner=khatib`)."""
+
+    k_att: float = field(metadata=rules(positive))  # attractive gain
+    switch_distance: float = field(metadata=rules(positive))  # d*: quadratic within, conic beyond
+    eta: float = field(metadata=rules(nonnegative))  # FIRAS gain of the obstacles (0: off)
+    rho_0: float = field(metadata=rules(positive))  # influence distance from an obstacle's disc
+    core: float = field(metadata=rules(nonnegative))  # an obstacle's disc radius, x its width v_i
+    # (1: the scenario's default core_radius)
+    eta_neighbour: float = field(metadata=rules(nonnegative))  # FIRAS gain of other vehicles
+    rho_0_neighbour: float = field(metadata=rules(positive))  # influence distance from their disc
+    vehicle_clearance: float = field(metadata=rules(nonnegative))  # radius of another vehicle's
+    # disc (its predicted centre; 2 x vehicle_radius: contact at its edge)
+    goal_power: float = field(metadata=rules(nonnegative, at_most(4.0)))  # n: the obstacles'
+    # repulsion x ||x - g||^n (Ge & Cui 2000: goals non-reachable with obstacles nearby; 0: off)
+    perturbation: PerturbationConfig
+
+
+@dataclass
 class BoxConfig:
     lower: list[float] = field(metadata=rules(point))  # [xmin, ymin]
     upper: list[float] = field(metadata=rules(point))  # [xmax, ymax]

@@ -10,14 +10,21 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from troop.config.schema import ContourPlannerConfig, LiteralPlannerConfig, PlannerConfig
+from troop.config.schema import (
+    ContourPlannerConfig,
+    KhatibPlannerConfig,
+    LiteralPlannerConfig,
+    PlannerConfig,
+)
 from troop.core.planners.base import Planner
 from troop.core.planners.contour import ContourPlanner
+from troop.core.planners.khatib import KhatibPlanner
 from troop.core.planners.literal import LiteralPlanner
 
 PLANNERS: dict[str, tuple[type[PlannerConfig], Callable[[Any], Planner]]] = {
     "contour": (ContourPlannerConfig, ContourPlanner),  # planner=paper, planner=passino
     "literal": (LiteralPlannerConfig, LiteralPlanner),  # planner=paper_literal
+    "khatib": (KhatibPlannerConfig, KhatibPlanner),  # planner=khatib
 }
 
 

@@ -42,6 +42,17 @@ class CostTerms:
 
 
 @dataclass(frozen=True)
+class EntryTerms(CostTerms):
+    """The terms of a planner without a contour, each (m, L) over the entries its `decision`
+    metadata names: no direction is chosen among them, so `chosen` is 0 for every vehicle."""
+
+    @property
+    def chosen(self) -> np.ndarray:
+        """(m,) zeros."""
+        return np.zeros(len(self.composite), dtype=np.intp)
+
+
+@dataclass(frozen=True)
 class Plan:
     """The planner's answer at pose k."""
 
