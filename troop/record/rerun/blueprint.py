@@ -8,6 +8,7 @@ import rerun.blueprint as rrb
 
 from troop.log_contract import TERMS
 from troop.record.recorder import RunHeader
+from troop.record.rerun.decision import decision
 
 BLUEPRINT_VEHICLES = 8  # the default blueprint has cost views for at most this many vehicles
 KNOWN = [  # the known map's view: what the troop knows, its vehicles and what they sense
@@ -37,11 +38,13 @@ def blueprint(header: RunHeader) -> rrb.Blueprint:
     plots: list[rrb.Container | rrb.View] = []
     shares: list[float] = []
     if shown:
-        plots.append(rrb.Tabs(*[cost_bars(i) for i in shown]))
+        plots.append(rrb.Tabs(*[cost_bars(header, i) for i in shown]))
         plots.append(
             rrb.Tabs(
                 *[
-                    rrb.TimeSeriesView(name=f"Vehicle {i}: chosen direction", origin=f"/chosen/{i}")
+                    rrb.TimeSeriesView(
+                        name=f"Vehicle {i}: {chosen_name(header)}", origin=f"/chosen/{i}"
+                    )
                     for i in shown
                 ]
             )
@@ -96,10 +99,24 @@ def map_view(header: RunHeader, name: str, contents: list[str], trails: list[str
     )
 
 
-def cost_bars(vehicle: int) -> rrb.Grid:
-    """Vehicle i's four weighted terms over the contour at the cursor's step, one chart each."""
+def cost_bars(header: RunHeader, vehicle: int) -> rrb.Grid:
+    """Vehicle i's four weighted terms over the contour (or the decision's entries, named in
+    each chart's title) at the cursor's step, one chart each."""
+    found = decision(header)
+    entries = "" if found is None else f" ({', '.join(found['entries'])})"
     return rrb.Grid(
-        *[rrb.BarChartView(name=term, origin=f"/costs/{vehicle}/{term}") for term in TERMS],
+        *[
+            rrb.BarChartView(name=f"{term}{entries}", origin=f"/costs/{vehicle}/{term}")
+            for term in TERMS
+        ],
         grid_columns=2,
         name=f"Vehicle {vehicle}: costs at the step",
     )
+
+
+def chosen_name(header: RunHeader) -> str:
+    """What the /chosen lines are (`decision.chosen_values`)."""
+    found = decision(header)
+    if found is None:
+        return "chosen direction"
+    return "potential U per term" if found["kind"] == "potential" else "speed per term"

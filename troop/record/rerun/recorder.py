@@ -13,8 +13,11 @@ costs for the header's `cost_vehicles` only.
   /world/trails                one segment per vehicle per step (drawn from the start to the cursor)
   /world/contour/{i}           vehicle i's N contour points coloured by composite cost (Step 5);
                                the chosen one larger, with an arrow /chosen to it
-  /costs/{i}/{term}            the weighted terms at step k as bar charts over theta_m (Fig. 8)
-  /chosen/{i}/{term}           the chosen direction's terms over the steps (Fig. 7)
+  /world/decision/{i}/{name}   a planner without a contour: its decision's arrows (`decision`)
+  /costs/{i}/{term}            the weighted terms at step k as bar charts over theta_m (Fig. 8),
+                               or over the decision's entries
+  /chosen/{i}/{term}           the chosen direction's terms over the steps (Fig. 7), or what
+                               `decision.chosen_values` takes of the entries
   /separation/min              the smallest inter-vehicle distance; /safe_distance, /contact
   /events/arrivals             one text line per arrival
   /run/status                  complete or incomplete and why (also the recording property `status`)
@@ -39,6 +42,7 @@ from troop.log_contract import TERMS
 from troop.record.recorder import RunHeader, RunOutcome
 from troop.record.rerun.arrow import column, tensor_rows, trail_column
 from troop.record.rerun.blueprint import blueprint
+from troop.record.rerun.decision import chosen_values, decision_arrows
 from troop.record.rerun.known import KnownLayer
 from troop.record.rerun.layer import Layer, Send
 from troop.record.rerun.moving import MovingLayer
@@ -93,7 +97,9 @@ class RerunRecorder:
         """Open the file and/or the viewer (UserError if a viewer cannot be reached) and log the
         static content."""
         self.header = header
-        self.directions = unit_vectors(header.contour.angles)  # (N, 2)
+        self.contour = header.contour
+        if self.contour is not None:
+            self.directions = unit_vectors(self.contour.angles)  # (N, 2)
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=header.recording_id)
         try:
             self.stream.set_sinks(
@@ -229,16 +235,26 @@ class RerunRecorder:
         positions: np.ndarray,
         moving: np.ndarray,
     ) -> None:
-        """Contours, bar charts and chosen terms of the c recorded vehicles.
+        """Contours (or decision arrows), bar charts and chosen terms of the c recorded vehicles.
 
-        costs (s, 4, c, N), chosen (s, c), positions (s, c, 2), moving (s, c): not yet arrived.
+        costs (s, 4, c, L), chosen (s, c), positions (s, c, 2), moving (s, c): not yet arrived.
         """
-        picked = np.take_along_axis(costs, chosen[:, None, :, None], axis=3)[..., 0]  # (s, 4, c)
+        picked = chosen_values(self.header, costs, chosen)  # (s, 4, c)
         composite = TERMS.index("composite")
+        arrows = [] if self.contour is not None else decision_arrows(self.header, costs)
         for j, i in enumerate(self.header.cost_vehicles):
-            self.send_contour(
-                i, steps, positions[:, j], costs[:, composite, j], chosen[:, j], moving[:, j]
-            )
+            if self.contour is not None:
+                self.send_contour(
+                    i, steps, positions[:, j], costs[:, composite, j], chosen[:, j], moving[:, j]
+                )
+            for name, vectors in arrows:
+                self.send_arrows(
+                    f"/world/decision/{i}/{name}",
+                    steps,
+                    positions[:, j],
+                    vectors[:, j],
+                    moving[:, j],
+                )
             for t, term in enumerate(TERMS):
                 values = column(rr.BarChart.descriptor_values(), tensor_rows(costs[:, t, j]))
                 self.send(f"/costs/{i}/{term}", steps, [values])
@@ -258,7 +274,8 @@ class RerunRecorder:
 
         centre (s, 2), composite (s, N), chosen (s,), moving (s,): empty once it has arrived.
         """
-        n, r = composite.shape[1], self.header.contour.radius
+        assert self.contour is not None, "a sampling planner's contour"
+        n, r = composite.shape[1], self.contour.radius
         points = sample_contour(centre[moving], self.directions, r)  # (s', N, 2)
         radii = np.where(np.arange(n)[None] == chosen[moving, None], 0.12 * r, 0.05 * r)
         contour = rr.Points2D.columns(
@@ -267,7 +284,17 @@ class RerunRecorder:
             radii=radii.ravel(),
         )
         self.send(f"/world/contour/{vehicle}", steps, list(contour.partition(moving * n)))
-        arrow = rr.Arrows2D.columns(
-            origins=centre[moving], vectors=r * self.directions[chosen[moving]]
-        )
-        self.send(f"/world/contour/{vehicle}/chosen", steps, list(arrow.partition(moving * 1)))
+        vectors = r * self.directions[chosen]
+        self.send_arrows(f"/world/contour/{vehicle}/chosen", steps, centre, vectors, moving)
+
+    def send_arrows(
+        self,
+        entity: str,
+        steps: np.ndarray,
+        origins: np.ndarray,
+        vectors: np.ndarray,
+        moving: np.ndarray,
+    ) -> None:
+        """One arrow per step from origins (s, 2) along vectors (s, 2); none once arrived."""
+        arrow = rr.Arrows2D.columns(origins=origins[moving], vectors=vectors[moving])
+        self.send(entity, steps, list(arrow.partition(moving * 1)))

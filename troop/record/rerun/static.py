@@ -11,6 +11,7 @@ import rerun as rr
 from troop.core.world import Obstacles
 from troop.log_contract import COMPLETE, INCOMPLETE, STATUS_FIELDS, TERMS
 from troop.record.recorder import RunHeader, RunOutcome
+from troop.record.rerun.decision import ARROWS, decision
 from troop.record.rerun.style import (
     MAP_COLORMAP,
     SMALL_TROOP,
@@ -156,14 +157,21 @@ def log_styles(stream: rr.RecordingStream, header: RunHeader) -> None:
 
 
 def log_cost_styles(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """Bar chart abscissae (theta_m in degrees) and colours, line names, contour draw order."""
+    """Bar chart abscissae (theta_m in degrees, or the decision's entry index) and colours,
+    line names, the contour's or the decision arrows' styles."""
     log = stream.log
-    degrees = rr.components.TensorDataBatch(
-        np.degrees(header.contour.angles).astype(np.float32)
-    ).described(rr.BarChart.descriptor_abscissa())
+    found = decision(header)
+    if found is None:
+        assert header.contour is not None
+        abscissa = np.degrees(header.contour.angles)
+    else:
+        abscissa = np.arange(len(found["entries"]))
+    positions = rr.components.TensorDataBatch(abscissa.astype(np.float32)).described(
+        rr.BarChart.descriptor_abscissa()
+    )
     bars = {
         term: [
-            degrees,
+            positions,
             rr.components.ColorBatch(colour).described(rr.BarChart.descriptor_color()),
         ]
         for term, colour in TERM_COLOURS.items()
@@ -171,14 +179,33 @@ def log_cost_styles(stream: rr.RecordingStream, header: RunHeader) -> None:
     lines = {
         term: rr.SeriesLines(colors=colour, names=term) for term, colour in TERM_COLOURS.items()
     }
-    contour = rr.Points2D.from_fields(draw_order=45.0)
-    chosen = rr.Arrows2D.from_fields(colors=(255, 255, 255), radii=-1.0, draw_order=46.0)
     for i in header.cost_vehicles:
-        log(f"/world/contour/{i}", contour, static=True)
-        log(f"/world/contour/{i}/chosen", chosen, static=True)
+        for entity, style in drawn_styles(header, i):
+            log(entity, style, static=True)
         for term in TERMS:
             log(f"/costs/{i}/{term}", bars[term], static=True)
             log(f"/chosen/{i}/{term}", lines[term], static=True)
+
+
+def drawn_styles(header: RunHeader, vehicle: int) -> list[tuple[str, Any]]:
+    """(entity, style) of what a cost vehicle's decision draws on the map: its contour and
+    chosen arrow, or the decision's arrows (white: the composite; green: the goal term)."""
+    found = decision(header)
+    if found is None:
+        contour = rr.Points2D.from_fields(draw_order=45.0)
+        chosen = rr.Arrows2D.from_fields(colors=(255, 255, 255), radii=-1.0, draw_order=46.0)
+        return [
+            (f"/world/contour/{vehicle}", contour),
+            (f"/world/contour/{vehicle}/chosen", chosen),
+        ]
+    colours = {"composite": (255, 255, 255), "goal": TERM_COLOURS["goal"]}
+    return [
+        (
+            f"/world/decision/{vehicle}/{name}",
+            rr.Arrows2D.from_fields(colors=colours[term], radii=-1.0, draw_order=46.0),
+        )
+        for name, term in ARROWS[found["kind"]]
+    ]
 
 
 def log_status(stream: rr.RecordingStream, header: RunHeader, outcome: RunOutcome | None) -> None:
