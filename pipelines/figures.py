@@ -16,10 +16,13 @@ r"""Figures of a run, from its log: the figures of section 5 of Sanyal et al. (2
 | `world_tracks.png` | - | moving obstacles: the paths with every obstacle's track |
 | `world_discovery.png` | - | sensing: where and when each obstacle was first sensed |
 
-Figs. 7 and 8 show the first four cost vehicles, one panel each, with the pose k at which each
-arrived (first within its goal tolerance) marked on the iteration axis: Fig. 8's x axis, Fig. 7's
-iteration colour bar (and the vector it holds from then on, dashed). A colour scale that is not
-linear or is clipped says so on its colour bar ("M$_p$ (cost, log scale, clipped below ...)").
+Figs. 4, 7 and 8 show a contour planner's goal function and cost vectors: for a planner without
+a contour (troop.world `decision`, e.g. `planner=khatib`) they are skipped, and the command's
+line says so. Figs. 7 and 8 show the first four cost vehicles, one panel each, with the pose k
+at which each arrived (first within its goal tolerance) marked on the iteration axis: Fig. 8's
+x axis, Fig. 7's iteration colour bar (and the vector it holds from then on, dashed). A colour
+scale that is not linear or is clipped says so on its colour bar ("M$_p$ (cost, log scale,
+clipped below ...)").
 Maps are in workspace coordinates, y up, equal aspect. The goal function is recomputed from the
 metadata (`goal_cost`, `w_goal`, the goal point) on the obstacle map's grid.
 
@@ -40,14 +43,15 @@ import sys
 from pathlib import Path
 
 from pipelines.drawing import save
-from pipelines.paper_figures import figure_makers
+from pipelines.paper_figures import figure_makers, skipped_figures
 from pipelines.read import LogError, each_run, read_run
 from pipelines.sweep_figure import TableError, table_figure
 from pipelines.world_figures import world_figure_makers
 
 
-def run_figures(path: str | Path) -> list[Path]:
-    """Write the figures of the run at `path` (run folder or run.mcap) into its `figures/`."""
+def run_figures(path: str | Path) -> tuple[list[Path], str | None]:
+    """Write the figures of the run at `path` (run folder or run.mcap) into its `figures/`
+    -> the files written, and the line naming those its planner has not (None: all)."""
     log = read_run(path)
     folder = log.path.parent / "figures"
     try:
@@ -58,7 +62,7 @@ def run_figures(path: str | Path) -> list[Path]:
             written.append(folder / f"{name}.png")
     except KeyError as error:
         raise LogError(f"{log.path}: troop.world metadata lacks {error}") from error
-    return written
+    return written, skipped_figures(log)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,8 +87,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--metric, --by and --out go with --table")
 
     def work(path: Path) -> str:
-        written = run_figures(path)
-        return f"{written[0].parent}: {len(written)} figures"
+        written, skipped = run_figures(path)
+        line = f"{written[0].parent}: {len(written)} figures"
+        return line if skipped is None else f"{line}; {skipped}"
 
     failed = each_run("figures", args.runs, work)
     if args.table is not None:

@@ -64,16 +64,44 @@ def fig2_start(log: RunLog) -> Figure:
     return fig
 
 
+def sampled(log: RunLog) -> bool:
+    """Whether the log's planner samples a contour: the paper's, whose goal function and cost
+    vectors Figs. 4, 7 and 8 show (another planner's troop.world names its `decision`)."""
+    return "contour_angles" in log.world
+
+
+def skipped_figures(log: RunLog) -> str | None:
+    """The line that says which figures a log of a planner without a contour has not."""
+    if sampled(log):
+        return None
+    kind = log.world.get("decision", {}).get("kind", "unknown")
+    return (
+        "fig4, fig7 and fig8 skipped: they show a contour planner's goal function and cost "
+        f"vectors; this run's planner logs decisions of kind {kind!r}"
+    )
+
+
+def obstacle_function(log: RunLog) -> tuple[str, str]:
+    """Fig. 3's colour bar label and title: M_p, or the planner's own obstacle field."""
+    if sampled(log):
+        combine = (
+            "sum of peaks, eq. 12" if log.world["obstacle_combine"] == "sum" else "max of peaks"
+        )
+        return "M$_p$ (cost)", f"obstacle function M$_p$ ({combine})"
+    field = log.world.get("obstacle_field", "the planner's")
+    return "obstacle potential (cost)", f"obstacle potential ({field})"
+
+
 def fig3_obstacles(log: RunLog) -> Figure:
     fig = new_figure()
-    combine = "sum of peaks, eq. 12" if log.world["obstacle_combine"] == "sum" else "max of peaks"
+    label, function = obstacle_function(log)
     ax = map_axes(
         fig,
         log,
         log.obstacle_map,
-        "M$_p$ (cost)",
+        label,
         "viridis",
-        f"Fig. 3: obstacle function M$_p$ ({combine})",
+        f"Fig. 3: {function}",
         log_scale(log.obstacle_map, MAP_LOG_FLOOR),
     )
     draw_obstacles(ax, log, ink="white")
@@ -173,13 +201,17 @@ def fig9_paths(log: RunLog) -> Figure:
 
 
 def figure_makers(log: RunLog) -> list[tuple[str, Callable[[], Figure]]]:
+    """The figures of `log`: Figs. 4, 7 and 8 only for a contour planner (`skipped_figures`)."""
     goals = [(f"fig4_goal_{g}", partial(fig4_goal, log, g)) for g in range(len(log.world["goals"]))]
+    costs = [
+        ("fig7_goal_vectors", partial(fig7_goal_vectors, log)),
+        ("fig8_composite", partial(fig8_composite, log)),
+    ]
     return [
         ("fig2_start", partial(fig2_start, log)),
         ("fig3_obstacles", partial(fig3_obstacles, log)),
-        *goals,
+        *(goals if sampled(log) else []),
         ("fig6_online", partial(fig6_online, log)),
         ("fig9_paths", partial(fig9_paths, log)),
-        ("fig7_goal_vectors", partial(fig7_goal_vectors, log)),
-        ("fig8_composite", partial(fig8_composite, log)),
+        *(costs if sampled(log) else []),
     ]
