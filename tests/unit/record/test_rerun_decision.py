@@ -4,6 +4,7 @@ and each term's U over the steps."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,12 @@ from support.rrd import entities, read, read_bars, read_scalars, static_rows, ve
 from support.runs import Run, composed, record
 
 from troop.log_contract import RECORDING_FILE, TERMS
-from troop.record.rerun.decision import DECISION_ARROW
+from troop.record.rerun.decision import (
+    DECISION_ARROW,
+    VELOCITY_STEPS,
+    chosen_values,
+    decision_arrows,
+)
 
 
 @pytest.fixture(scope="module")
@@ -67,3 +73,21 @@ def test_the_bars_are_the_entries_and_the_lines_each_terms_potential(khatib: Run
         np.testing.assert_array_equal(bars, expected)  # U, dU/dx, dU/dy
         _, lines = read_scalars(rrd(khatib), f"/chosen/1/{term}")
         np.testing.assert_allclose(lines, expected[:, 0], rtol=1e-6)
+
+
+def test_a_velocity_decision_draws_the_preferred_and_chosen_velocities(khatib: Run) -> None:
+    """Kind `velocity` (entries vx, vy): arrows of 10 dt v, lines of the speeds."""
+    header = replace(
+        khatib.header, planner_metadata={"decision": {"kind": "velocity", "entries": ["vx", "vy"]}}
+    )
+    costs = np.zeros((2, 4, 1, 2))  # (s, terms, c, L)
+    costs[:, TERMS.index("goal"), 0] = [[3.0, 4.0], [0.0, 1.0]]
+    costs[:, TERMS.index("composite"), 0] = [[0.0, -2.0], [6.0, 8.0]]
+    (preferred, goal), (chosen, composite) = decision_arrows(header, costs)
+    assert (preferred, chosen) == ("preferred", "chosen")
+    scale = VELOCITY_STEPS * khatib.scenario.dt
+    np.testing.assert_allclose(goal[:, 0], scale * np.array([[3.0, 4.0], [0.0, 1.0]]))
+    np.testing.assert_allclose(composite[:, 0], scale * np.array([[0.0, -2.0], [6.0, 8.0]]))
+    speeds = chosen_values(header, costs, np.zeros((2, 1), dtype=int))
+    np.testing.assert_allclose(speeds[:, TERMS.index("goal"), 0], [5.0, 1.0])
+    np.testing.assert_allclose(speeds[:, TERMS.index("composite"), 0], [2.0, 10.0])
