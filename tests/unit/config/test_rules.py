@@ -33,6 +33,16 @@ def test_the_planner_options_compose_into_their_schema(
     assert compose_config("scenario=passino").scenario.clamp_at is ClampAt.start
 
 
+def test_a_scenario_picks_a_planner_that_the_command_line_overrides(
+    compose_config: Callable[..., Config],
+) -> None:
+    moving = compose_config("scenario=moving").planner  # planner=paper_moving: w1 = 2
+    assert isinstance(moving, ContourPlannerConfig) and moving.w_obstacle == 2.0
+    assert compose_config("scenario=moving", "planner=paper").planner.w_obstacle == 1.0
+    khatib = compose_config("scenario=moving", "planner=khatib").planner
+    assert type(khatib).__name__ == "KhatibPlannerConfig"
+
+
 def test_validate_names_the_first_key_out_of_range(compose_config: Callable[..., Config]) -> None:
     config = compose_config()
     validate(config)  # the shipped config is fine
