@@ -84,3 +84,11 @@ def test_the_best_trial_becomes_a_planner_config_that_composes(tiny: Path) -> No
     params = results(tiny)["best_params"]
     assert {key: tuned[key] for key in params} == params
     assert planner.w_goal == 1.0 and planner.neighbour_cutoff == 4.0  # the rest is paper's
+
+
+def test_a_tuning_without_a_folder_goes_to_outputs_tune_planner(tmp_path: Path) -> None:
+    """The shipped sweep folder names the planner's choice (${hydra:runtime.choices.planner})."""
+    result = python(tmp_path, "-m", "troop.tune", *TINY[:-1], "hydra.sweeper.n_trials=1")
+    assert_ok(result)
+    (folder,) = (tmp_path / "outputs" / "tune" / "paper").iterdir()
+    assert (folder / "optimization_results.yaml").is_file()

@@ -58,6 +58,7 @@ class TuningCallbacks(Callback):
     folder: Path | None = None  # the tuning this process started
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        HydraConfig.instance().set_config(config)  # sweep.dir names ${hydra:runtime.choices...}
         try:
             about = check_tuning(config, kwargs.get("config_name") or "tune")
         except Exception as error:  # Hydra would turn an exception here into a warning
