@@ -1,6 +1,7 @@
 # The paper's planner (Section 4): sum of Gaussians, Euclidean goal distance, one-sided perturbation.
 defaults:
   - /contour_planner_schema@_here_   # typed by troop.config.schema.ContourPlannerConfig
+  - escape: none                     # planner/escape=virtual_obstacle or random_walk
   - _self_
 
 n_directions: 72       # N contour points

@@ -218,6 +218,14 @@ CORPUS = [
     # the run folder
     bad("run-dir-file", "hydra.run.dir={file}", "hydra.run.dir", "is a file"),
     bad("run-dir-in-file", "hydra.run.dir={file}/run", "hydra.run.dir", "a file"),
+    # escape from local minima (planner/escape)
+    bad("escape-option", "planner/escape=nope", "planner/escape", "virtual_obstacle"),
+    bad("escape-strategy", "planner.escape.strategy=sideways", "planner.escape.strategy"),
+    bad("escape-window", "planner.escape.window=0", "planner.escape.window", ">= 1"),
+    bad("escape-progress", "planner.escape.min_progress=-1", "planner.escape.min_progress"),
+    bad("escape-turn", "planner.escape.max_turn=4", "planner.escape.max_turn", "3.14159"),
+    bad("escape-width", "planner.escape.obstacle_width=0", "planner.escape.obstacle_width"),
+    bad("escape-unknown", "planner.escape.foo=1", "planner.escape.foo", "unknown key"),
 ]
 
 USER_CONFIGS = {

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from troop.config.schema import Config, CostsConfig, CostSelection, RecordConfig, Viewer
+from troop.core.escape import escape_metadata
 from troop.core.planners.base import Planner
 from troop.core.scenario import Scenario
 from troop.core.world import Obstacles, map_grid
@@ -41,7 +42,7 @@ def make_header(
     return RunHeader(
         scenario=scenario,
         contour=planner.contour,
-        planner_metadata=planner.log_metadata(),
+        planner_metadata=planner.log_metadata() | escape_metadata(config.planner.escape),
         obstacle_map=ObstacleMap(field_of(scenario.world.obstacles), workspace.lower, size),
         config=resolved,
         cost_vehicles=cost_vehicles(config.record.costs, scenario.n_vehicles),

@@ -7,6 +7,7 @@ a comment per key, and the rules on values (`troop.config.rules`), checked after
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
@@ -73,10 +74,35 @@ class PerturbationConfig:
     side: PerturbationSide
 
 
+class EscapeStrategy(Enum):
+    none = "none"  # no escape: the planner alone
+    virtual_obstacle = "virtual_obstacle"  # a repulsive peak at the stuck point (Park & Lee 2003)
+    random_walk = "random_walk"  # a bounded random walk (Barraquand & Latombe 1991)
+
+
+@dataclass
+class EscapeConfig:
+    """Escape from local minima (`planner/escape` group; troop.core.escape): a vehicle is stuck
+    when its goal distance fell by less than `min_progress` over the last `window` steps."""
+
+    strategy: EscapeStrategy
+    window: int = field(metadata=rules(at_least(1), counted))  # W: steps of the stuck test
+    min_progress: float = field(metadata=rules(nonnegative))  # distance it must gain over W
+    goal_zone: float = field(metadata=rules(nonnegative))  # never stuck this near its goal
+    # (nor once arrived)
+    obstacle_weight: float = field(metadata=rules(positive))  # virtual_obstacle: its peak's c
+    obstacle_width: float = field(metadata=rules(gaussian_width))  # virtual_obstacle: its v
+    walk_steps: int = field(metadata=rules(at_least(1), counted))  # random_walk: L steps
+    max_turn: float = field(metadata=rules(nonnegative, at_most(math.pi)))  # random_walk:
+    # radians each step may turn from the last
+
+
 @dataclass
 class PlannerConfig:
     """What every planner has: the `planner` group's options each extend it with their own keys
     (and `troop.core.planners` maps each schema to its implementation)."""
+
+    escape: EscapeConfig  # from local minima (`planner/escape`: none, virtual_obstacle, ...)
 
 
 @dataclass
@@ -269,8 +295,11 @@ class Config:
 def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     """The resolved config as logged and digested: options added after the first logs are left
     out while they are off, so that a run that does not use them keeps its bytes (run.mcap,
-    digests, recording ids). Off: `sensing` at full knowledge, obstacles static."""
+    digests, recording ids). Off: `sensing` at full knowledge, obstacles static, no escape."""
     logged = dict(resolved)
+    planner = logged.get("planner")
+    if isinstance(planner, dict) and escape_off(planner.get("escape")):
+        logged["planner"] = {k: v for k, v in planner.items() if k != "escape"}
     sensing = logged.get("sensing")
     if isinstance(sensing, dict) and knows_everything(
         sensing.get("range"), sensing.get("neighbour_range"), sensing.get("position_noise")
@@ -284,6 +313,11 @@ def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
         kept = {k: v for k, v in obstacles.items() if k not in ("motion", "speed_range")}
         logged["scenario"] = {**scenario, "obstacles": kept}
     return logged
+
+
+def escape_off(escape: Any) -> bool:
+    """The planner's `escape` is strategy none (or not there)."""
+    return not isinstance(escape, dict) or escape.get("strategy") == EscapeStrategy.none.value
 
 
 def knows_everything(range: Any, neighbour_range: Any, position_noise: Any) -> bool:

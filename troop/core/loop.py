@@ -15,6 +15,7 @@ from scipy.spatial import cKDTree
 
 from troop.config.schema import ClampAt, Config
 from troop.core.behaviour import draw_perturbation
+from troop.core.escape import with_escape
 from troop.core.geometry import unit_vectors
 from troop.core.planners.base import Plan, Planner
 from troop.core.scenario import Scenario
@@ -123,9 +124,11 @@ def simulate(
 
 
 def run_steps(config: Config, scenario: Scenario, planner: Planner) -> Iterator[StepRecord]:
-    """`simulate` a run of `config` (built into `scenario` and `planner`), every random stream
-    drawn from config.seed."""
+    """`simulate` a run of `config` (built into `scenario` and `planner`, which escapes local
+    minima as config.planner.escape says), every random stream drawn from config.seed."""
     world = scenario.world
+    escape = stream(config.seed, "escape")
+    planner = with_escape(planner, config.planner.escape, scenario, escape)
     sensor = make_sensor(
         config.sensing,
         scenario.n_vehicles,

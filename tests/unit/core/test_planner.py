@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from troop.app.configs import compose_config
 from troop.config.schema import (
     ContourPlannerConfig,
     GoalCost,
@@ -242,6 +243,7 @@ def planner(**overrides: Any) -> ContourPlannerConfig:
         "perturbation": PerturbationConfig(
             enabled=False, fraction=0.1, side=PerturbationSide.one_sided
         ),
+        "escape": compose_config().planner.escape,  # none
     }
     base.update(overrides)
     return ContourPlannerConfig(**base)
