@@ -2,6 +2,7 @@
 # attractive goal potential plus the FIRAS repulsion of the obstacles and of the other vehicles.
 defaults:
   - /khatib_planner_schema@_here_   # typed by troop.config.schema.KhatibPlannerConfig
+  - escape: none                    # planner/escape=virtual_obstacle or random_walk
   - _self_
 
 k_att: 1.0              # attractive gain

@@ -3,6 +3,7 @@
 # at the start of each step, the one-sided perturbation.
 defaults:
   - /literal_planner_schema@_here_   # typed by troop.config.schema.LiteralPlannerConfig
+  - escape: none                    # planner/escape=virtual_obstacle or random_walk
   - _self_
 
 n_directions: 72       # N contour points
