@@ -14,7 +14,12 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from troop.config.schema import ContourPlannerConfig, GoalCost, ObstacleCombine
+from troop.config.schema import (
+    ContourPlannerConfig,
+    GoalCost,
+    LiteralPlannerConfig,
+    ObstacleCombine,
+)
 from troop.core.geometry import unit_vectors
 from troop.core.peaks import peaks_on_contour
 from troop.core.planners.base import Contour, CostTerms, Plan, TroopRules
@@ -133,14 +138,13 @@ def neighbour_cost(
     )
 
 
-def contour_costs(
+def goal_and_obstacle_costs(
     positions: np.ndarray,
-    predicted: np.ndarray,
     targets: np.ndarray,
     perception: Perception,
-    planner: ContourPlannerConfig,
-) -> CostTerms:
-    """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
+    planner: ContourPlannerConfig | LiteralPlannerConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(m, N) w2 g and w1 M_p on every vehicle's contour (Step 3), over what it knows."""
     directions = unit_vectors(contour_angles(planner.n_directions))
     r = planner.contour_radius
     goal = goal_cost(positions, directions, r, targets, planner.goal_cost, planner.w_goal)
@@ -153,6 +157,20 @@ def contour_costs(
         planner.obstacle_cutoff,
         planner.w_obstacle,
     )
+    return goal, obstacle
+
+
+def contour_costs(
+    positions: np.ndarray,
+    predicted: np.ndarray,
+    targets: np.ndarray,
+    perception: Perception,
+    planner: ContourPlannerConfig,
+) -> CostTerms:
+    """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
+    goal, obstacle = goal_and_obstacle_costs(positions, targets, perception, planner)
+    directions = unit_vectors(contour_angles(planner.n_directions))
+    r = planner.contour_radius
     neighbour = neighbour_cost(
         positions,
         predicted,

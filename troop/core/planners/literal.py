@@ -26,9 +26,8 @@ import numpy as np
 
 from troop.config.schema import ClampAt, LiteralPlannerConfig
 from troop.core.behaviour import consecutive_pair_shift
-from troop.core.geometry import unit_vectors
 from troop.core.planners.base import Contour, CostTerms, Plan
-from troop.core.planners.contour import contour_angles, goal_cost, obstacle_cost
+from troop.core.planners.contour import contour_angles, goal_and_obstacle_costs
 from troop.core.sensing import Perception
 from troop.core.world import Obstacles, obstacle_map
 
@@ -40,18 +39,7 @@ def literal_costs(
     planner: LiteralPlannerConfig,
 ) -> CostTerms:
     """Score every vehicle's contour (Steps 3-4): goal and obstacle terms, no neighbour term."""
-    directions = unit_vectors(contour_angles(planner.n_directions))
-    r = planner.contour_radius
-    goal = goal_cost(positions, directions, r, targets, planner.goal_cost, planner.w_goal)
-    obstacle = obstacle_cost(
-        positions,
-        directions,
-        r,
-        perception.obstacles,
-        planner.obstacle_combine,
-        planner.obstacle_cutoff,
-        planner.w_obstacle,
-    )
+    goal, obstacle = goal_and_obstacle_costs(positions, targets, perception, planner)
     return CostTerms(goal, obstacle, np.zeros_like(goal), goal + obstacle)
 
 
