@@ -186,6 +186,21 @@ def contour_costs(
     return CostTerms(goal, obstacle, neighbour, composite)
 
 
+def scoring_metadata(
+    contour: Contour, planner: ContourPlannerConfig | LiteralPlannerConfig
+) -> dict[str, Any]:
+    """The contour and the goal and obstacle terms' parameters, as troop.world holds them."""
+    return {
+        "contour_angles": contour.angles.tolist(),
+        "contour_radius": planner.contour_radius,
+        "w_obstacle": planner.w_obstacle,
+        "obstacle_combine": planner.obstacle_combine.value,
+        "obstacle_cutoff": planner.obstacle_cutoff,
+        "w_goal": planner.w_goal,
+        "goal_cost": planner.goal_cost.value,
+    }
+
+
 class ContourPlanner(TroopRules):
     """Steps 1-5 for the whole troop: score the contour, head for its cheapest point."""
 
@@ -208,13 +223,7 @@ class ContourPlanner(TroopRules):
         """The parameters a reader needs to recompute the logged cost vectors (troop.world)."""
         c = self.config
         return {
-            "contour_angles": self.contour.angles.tolist(),
-            "contour_radius": c.contour_radius,
-            "w_obstacle": c.w_obstacle,
-            "obstacle_combine": c.obstacle_combine.value,
-            "obstacle_cutoff": c.obstacle_cutoff,
-            "w_goal": c.w_goal,
-            "goal_cost": c.goal_cost.value,
+            **scoring_metadata(self.contour, c),
             "w_neighbour": c.w_neighbour,
             "neighbour_width": c.neighbour_width,
             "neighbour_cutoff": c.neighbour_cutoff,

@@ -27,7 +27,11 @@ import numpy as np
 from troop.config.schema import ClampAt, LiteralPlannerConfig
 from troop.core.behaviour import consecutive_pair_shift
 from troop.core.planners.base import Contour, CostTerms, Plan
-from troop.core.planners.contour import contour_angles, goal_and_obstacle_costs
+from troop.core.planners.contour import (
+    contour_angles,
+    goal_and_obstacle_costs,
+    scoring_metadata,
+)
 from troop.core.sensing import Perception
 from troop.core.world import Obstacles, obstacle_map
 
@@ -80,13 +84,7 @@ class LiteralPlanner:
         pseudo-code's rules (troop.world)."""
         c = self.config
         return {
-            "contour_angles": self.contour.angles.tolist(),
-            "contour_radius": c.contour_radius,
-            "w_obstacle": c.w_obstacle,
-            "obstacle_combine": c.obstacle_combine.value,
-            "obstacle_cutoff": c.obstacle_cutoff,
-            "w_goal": c.w_goal,
-            "goal_cost": c.goal_cost.value,
+            **scoring_metadata(self.contour, c),
             "w_neighbour": 0.0,  # no neighbour term: its vectors are zeros
             "step7": "one vehicle after another (the same headings as all at once)",
             "step10": "consecutive pairs, x_i alone",
