@@ -57,7 +57,7 @@ def step_ms(row: Row, steps: int) -> float:
     """Median ms per whole step of the loop over `steps` steps after one warm-up step."""
     config = compose_config(*row.config_overrides())
     scenario = build_scenario(config.scenario, config.seed)
-    records = run_steps(config, scenario, make_planner(config.planner))
+    records = run_steps(config, scenario, make_planner(config.planner, scenario))
     stamps = [time.perf_counter() for _ in itertools.islice(records, steps + 2)]
     records.close()
     return 1e3 * float(np.median(np.diff(stamps)[1:]))

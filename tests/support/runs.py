@@ -40,7 +40,7 @@ def simulated(
     tally, the (K+1, m, 2) positions and every record the loop handed out."""
     tally = RunTally()
     records = []
-    for record in simulate(scenario, make_planner(planner), stream(seed, "perturbation")):
+    for record in simulate(scenario, make_planner(planner, scenario), stream(seed, "perturbation")):
         tally.add(record)
         records.append(record)
     return tally, np.stack([record.positions for record in records]), records
@@ -106,7 +106,7 @@ def record(
     """Run `config` and record it: run.rrd (`rrd`) and/or run.mcap (`mcap`, the log, closed
     last) into `folder`, then the recorders in `also`, then a `Kept` recorder."""
     scenario = build_scenario(config.scenario, config.seed)
-    planner = make_planner(config.planner)
+    planner = make_planner(config.planner, scenario)
     header = make_header(config, scenario, planner, resolved, recording_id)
     recorders: list[Recorder] = []
     if rrd:

@@ -80,7 +80,7 @@ def prepare(cfg: DictConfig, keep: bool = False) -> Prepared:
     resolved = resolved_config(cfg)
     check_memory(config)  # before the scenario's arrays: the estimate needs the config only
     scenario = build_scenario(config.scenario, config.seed)
-    planner = make_planner(config.planner)
+    planner = make_planner(config.planner, scenario)
     check_contour(scenario, planner.contour)
     check_vehicle_indices(config.record.costs.listed, scenario.n_vehicles)
     prepared = Prepared(config, scenario, planner, resolved)

@@ -85,7 +85,7 @@ def trajectory(config: Config, seed: int) -> tuple[Scenario, np.ndarray, RunTall
     scenario = build_scenario(config.scenario, seed)
     tally = RunTally()
     poses = []
-    for record in run_steps(config, scenario, make_planner(config.planner)):
+    for record in run_steps(config, scenario, make_planner(config.planner, scenario)):
         tally.add(record)
         poses.append(record.positions)
     return scenario, np.stack(poses), tally

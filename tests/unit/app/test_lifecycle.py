@@ -45,7 +45,7 @@ class Journal:
 
 def steps_of(config: Config) -> tuple[RunHeader, Iterator[StepRecord]]:
     scenario = build_scenario(config.scenario, config.seed)
-    planner = make_planner(config.planner)
+    planner = make_planner(config.planner, scenario)
     header = make_header(config, scenario, planner, {}, "rid")
     return header, run_steps(config, scenario, planner)
 

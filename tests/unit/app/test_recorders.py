@@ -38,7 +38,7 @@ def test_the_header_holds_the_map_of_the_planners_obstacle_field(
 ) -> None:
     config = compose_config("record.map_cells=20", "scenario=passino")
     scenario = build_scenario(config.scenario, 0)
-    planner = make_planner(config.planner)
+    planner = make_planner(config.planner, scenario)
     header = make_header(config, scenario, planner, {"seed": 0}, "rid")
     points, size = map_grid(scenario.world.workspace, 20)
     expected = obstacle_map(points, scenario.world.obstacles, config.planner.obstacle_combine)

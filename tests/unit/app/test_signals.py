@@ -65,7 +65,7 @@ def test_a_signal_in_a_write_is_held_then_finishes_the_run_as_incomplete(
 ) -> None:
     config, resolved = composed("seed=3", "scenario.max_steps=40")
     scenario = build_scenario(config.scenario, config.seed)
-    planner = make_planner(config.planner)
+    planner = make_planner(config.planner, scenario)
     header = make_header(config, scenario, planner, resolved, "test")
     steps = run_steps(config, scenario, planner)
     sender, log = Signaller(at=6, signum=signum), Kept()

@@ -162,8 +162,8 @@ def test_a_walk_step_into_a_known_core_takes_the_planners_heading() -> None:
 
 
 def test_without_escape_the_planner_is_its_own() -> None:
-    planner = make_planner(PASSINO_SUM.planner)
     scenario = build_scenario(PASSINO_SUM.scenario, 0)
+    planner = make_planner(PASSINO_SUM.planner, scenario)
     assert with_escape(planner, ESCAPE, scenario, stream(0, "escape")) is planner
     assert escape_metadata(ESCAPE) == {}
 
@@ -171,8 +171,8 @@ def test_without_escape_the_planner_is_its_own() -> None:
 @pytest.mark.parametrize("strategy", ["virtual_obstacle", "random_walk"])
 def test_the_wrapper_keeps_the_inner_planners_interface(strategy: str) -> None:
     config = escape(strategy=EscapeStrategy(strategy))
-    inner = make_planner(PASSINO_SUM.planner)
     scenario = build_scenario(PASSINO_SUM.scenario, 0)
+    inner = make_planner(PASSINO_SUM.planner, scenario)
     planner = with_escape(inner, config, scenario, stream(0, "escape"))
     assert isinstance(planner, Escape)
     assert planner.contour is inner.contour and planner.perturbation is inner.perturbation

@@ -183,9 +183,8 @@ def test_a_vehicle_in_an_empty_world_goes_straight_to_its_goal(
     arrival_scenario: Callable[..., ScenarioConfig],
 ) -> None:
     config = arrival_scenario(starts=[[0.0, 0.0]], goals=[[3.0, 4.0]], vehicle_goal=[0])
-    records = list(
-        simulate(build_scenario(config, 0), make_planner(SHIPPED), stream(0, "perturbation"))
-    )
+    scenario = build_scenario(config, 0)
+    records = list(simulate(scenario, make_planner(SHIPPED, scenario), stream(0, "perturbation")))
     path = np.stack([r.positions[0] for r in records])
     np.testing.assert_allclose(4.0 * path[:, 0] - 3.0 * path[:, 1], 0.0, atol=1e-12)  # on the line
     np.testing.assert_allclose(np.linalg.norm(path, axis=1), 0.1 * np.arange(len(path)))
@@ -216,5 +215,6 @@ def test_its_metadata_names_the_decision_entries_and_it_has_no_contour() -> None
 def test_the_shipped_config_takes_two_groups_home(seed: int) -> None:
     config = compose_config("planner=khatib", f"seed={seed}")
     scenario = build_scenario(config.scenario, seed)
-    records = list(simulate(scenario, make_planner(config.planner), stream(seed, "perturbation")))
+    planner = make_planner(config.planner, scenario)
+    records = list(simulate(scenario, planner, stream(seed, "perturbation")))
     assert records[-1].arrived.all()

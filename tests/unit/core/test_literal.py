@@ -144,7 +144,7 @@ def test_one_sequential_plan_step_by_hand(
         scenario_config, obstacles=replace(scenario_config.obstacles, fixed=[spec])
     )
     scenario = build_scenario(scenario_config, 0)
-    planner = make_planner(config.planner)
+    planner = make_planner(config.planner, scenario)
     plan = planner.plan(
         scenario.starts, scenario.starts, scenario.targets, exact(scenario.world.obstacles)
     )
@@ -164,9 +164,10 @@ def test_it_clamps_at_the_start_whatever_the_scenario_says(
     literal: Callable[..., Config],
 ) -> None:
     config = literal("scenario.clamp_at=end")
-    planner = make_planner(config.planner)
+    scenario = build_scenario(config.scenario, 0)
+    planner = make_planner(config.planner, scenario)
     assert isinstance(planner, LiteralPlanner)
-    assert clamp_at(build_scenario(config.scenario, 0), planner) is ClampAt.start
+    assert clamp_at(scenario, planner) is ClampAt.start
     assert planner.log_metadata()["step10"] == "consecutive pairs, x_i alone"
 
 

@@ -149,7 +149,7 @@ def test_advance_moves_along_the_planned_heading_by_the_vehicles_step(
     config = compose_config("planner.perturbation.enabled=false")
     scenario = build_scenario(arrival_scenario(step_range=[0.1, 0.3]), 4)
     state = initial_state(scenario)
-    planner = make_planner(config.planner)
+    planner = make_planner(config.planner, scenario)
     perception = exact(scenario.world.obstacles)
     plan = planner.plan(state.positions, state.predicted, scenario.targets, perception)
     plan = replace(plan, headings=np.array([0.0, 0.5 * math.pi]))

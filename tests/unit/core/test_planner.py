@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 
 from troop.app.configs import compose_config
 from troop.config.schema import (
+    Config,
     ContourPlannerConfig,
     GoalCost,
     ObstacleCombine,
@@ -26,6 +28,7 @@ from troop.core.planners.contour import (
     goal_cost,
     neighbour_cost,
 )
+from troop.core.scenario import build_scenario
 from troop.core.sensing import exact
 from troop.core.world import Obstacles
 
@@ -378,13 +381,15 @@ def test_chosen_is_the_argmin_with_ties_to_the_lowest_index():
 # --- the planner interface -------------------------------------------------------------------
 
 
-def test_contour_planner_heads_for_the_cheapest_contour_point():
+def test_contour_planner_heads_for_the_cheapest_contour_point(
+    compose_config: Callable[..., Config],
+):
     obs, spec = world()
     config = planner()
     positions = np.array([[0.3, 0.1], [1.0, -1.0], [-0.5, 0.8]])
     predicted = positions + 0.05
     targets = np.array([[4.0, 4.0], [-3.0, 2.0], [0.0, -5.0]])
-    contour = make_planner(config)
+    contour = make_planner(config, build_scenario(compose_config().scenario, 0))
     assert isinstance(contour, ContourPlanner)
     assert contour.perturbation is config.perturbation
     assert contour.contour.radius == config.contour_radius
@@ -408,9 +413,12 @@ def test_contour_planner_heads_for_the_cheapest_contour_point():
     assert field.tolist() == pytest.approx([sum(p) for p in peaks], rel=1e-12)
 
 
-def test_make_planner_refuses_a_schema_no_planner_implements():
+def test_make_planner_refuses_a_schema_no_planner_implements(
+    compose_config: Callable[..., Config],
+):
     class Unknown(ContourPlannerConfig):
         pass
 
+    scenario = build_scenario(compose_config().scenario, 0)
     with pytest.raises(TypeError, match="no planner implements Unknown"):
-        make_planner(Unknown(**vars(planner())))
+        make_planner(Unknown(**vars(planner())), scenario)

@@ -21,7 +21,7 @@ from troop.core.world import Obstacles
 def records(config: Config, steps: int = 400) -> list[StepRecord]:
     config = replace(config, scenario=replace(config.scenario, max_steps=steps))
     scenario = build_scenario(config.scenario, config.seed)
-    return list(run_steps(config, scenario, make_planner(config.planner)))
+    return list(run_steps(config, scenario, make_planner(config.planner, scenario)))
 
 
 def sensing(

@@ -1,14 +1,17 @@
 """Planners: one module per implementation of the interface in `base`.
 
-`PLANNERS` names each planner's config schema and implementation: the app registers every schema
+`PLANNERS` names each planner's config schema and how to build it: the app registers every schema
 with Hydra (as `<name>_planner_schema`, which the `planner` group's options extend) and
-`make_planner` builds the implementation that a composed config's schema names.
+`make_planner` builds, for one run of a scenario, the planner that a composed config's schema
+names. A planner that needs the run's facts (the vehicles' steps lambda_i, the sample time) is
+built from the config and the scenario; one built from its config alone is wrapped in
+`from_config`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from troop.config.schema import (
     ContourPlannerConfig,
@@ -21,16 +24,27 @@ from troop.core.planners.contour import ContourPlanner
 from troop.core.planners.khatib import KhatibPlanner
 from troop.core.planners.literal import LiteralPlanner
 
-PLANNERS: dict[str, tuple[type[PlannerConfig], Callable[[Any], Planner]]] = {
-    "contour": (ContourPlannerConfig, ContourPlanner),  # planner=paper, planner=passino
-    "literal": (LiteralPlannerConfig, LiteralPlanner),  # planner=paper_literal
-    "khatib": (KhatibPlannerConfig, KhatibPlanner),  # planner=khatib
+if TYPE_CHECKING:  # troop.core.scenario imports this package (its Contour)
+    from troop.core.scenario import Scenario
+
+Factory = Callable[[Any, "Scenario"], Planner]  # (its config, the run's scenario) -> planner
+
+
+def from_config(implementation: Callable[[Any], Planner]) -> Factory:
+    """The factory of a planner built from its config alone (the scenario unused)."""
+    return lambda config, _scenario: implementation(config)
+
+
+PLANNERS: dict[str, tuple[type[PlannerConfig], Factory]] = {
+    "contour": (ContourPlannerConfig, from_config(ContourPlanner)),  # planner=paper, =passino
+    "literal": (LiteralPlannerConfig, from_config(LiteralPlanner)),  # planner=paper_literal
+    "khatib": (KhatibPlannerConfig, from_config(KhatibPlanner)),  # planner=khatib
 }
 
 
-def make_planner(config: PlannerConfig) -> Planner:
-    """The planner that `config`'s schema names."""
-    for schema, implementation in PLANNERS.values():
+def make_planner(config: PlannerConfig, scenario: Scenario) -> Planner:
+    """The planner that `config`'s schema names, for one run of `scenario`."""
+    for schema, factory in PLANNERS.values():
         if type(config) is schema:
-            return implementation(config)
+            return factory(config, scenario)
     raise TypeError(f"no planner implements {type(config).__name__}")
