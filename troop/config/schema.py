@@ -33,6 +33,7 @@ from troop.errors import ConfigError
 
 LOG_SECONDS = 1e9  # max_steps * dt: the log's clock (ns after 2000-01-01) stays inside int64
 MAX_TRIES = 10**9  # obstacle placement draws (a time budget also stops it: troop.core.scenario)
+MAX_SIDES = 1024  # vertices of each obstacle polygon (planner=orca)
 
 
 class ObstacleCombine(Enum):
@@ -157,6 +158,27 @@ class KhatibPlannerConfig(PlannerConfig):
     # disc (its predicted centre; 2 x vehicle_radius: contact at its edge)
     goal_power: float = field(metadata=rules(nonnegative, at_most(4.0)))  # n: the obstacles'
     # repulsion x ||x - g||^n (Ge & Cui 2000: goals non-reachable with obstacles nearby; 0: off)
+    perturbation: PerturbationConfig
+
+
+@dataclass
+class OrcaPlannerConfig(PlannerConfig):
+    """ORCA (van den Berg et al. 2011) toward the goal, through RVO2 (`pyrvo`): each vehicle's
+    preferred velocity points at its goal at lambda_i / dt, its speed at most lambda_i / dt.
+    Times in seconds, distances in workspace units (RVO2's examples' defaults)."""
+
+    radius: float = field(metadata=rules(positive))  # agent radius: ORCA keeps two centres
+    # 2 radius apart (0.4: the scenarios' safe_distance 0.8)
+    neighbour_distance: float = field(metadata=rules(positive))  # other vehicles considered
+    # within this distance
+    max_neighbours: int = field(metadata=rules(at_least(1), counted))  # the nearest this many
+    time_horizon: float = field(metadata=rules(positive))  # tau: velocities safe from other
+    # vehicles for this long
+    time_horizon_obstacles: float = field(metadata=rules(positive))  # the same for obstacles
+    core: float = field(metadata=rules(positive))  # an obstacle's disc radius, x its width v_i
+    # (1: the scenario's default core_radius)
+    obstacle_sides: int = field(metadata=rules(at_least(3), at_most(MAX_SIDES)))  # the
+    # polygon circumscribing each disc, as RVO2 takes obstacles
     perturbation: PerturbationConfig
 
 

@@ -17,12 +17,14 @@ from troop.config.schema import (
     ContourPlannerConfig,
     KhatibPlannerConfig,
     LiteralPlannerConfig,
+    OrcaPlannerConfig,
     PlannerConfig,
 )
 from troop.core.planners.base import Planner
 from troop.core.planners.contour import ContourPlanner
 from troop.core.planners.khatib import KhatibPlanner
 from troop.core.planners.literal import LiteralPlanner
+from troop.core.planners.orca import OrcaPlanner
 
 if TYPE_CHECKING:  # troop.core.scenario imports this package (its Contour)
     from troop.core.scenario import Scenario
@@ -39,6 +41,7 @@ PLANNERS: dict[str, tuple[type[PlannerConfig], Factory]] = {
     "contour": (ContourPlannerConfig, from_config(ContourPlanner)),  # planner=paper, =passino
     "literal": (LiteralPlannerConfig, from_config(LiteralPlanner)),  # planner=paper_literal
     "khatib": (KhatibPlannerConfig, from_config(KhatibPlanner)),  # planner=khatib
+    "orca": (OrcaPlannerConfig, OrcaPlanner),  # planner=orca
 }
 
 
