@@ -2,15 +2,19 @@
 cost of sensing and of moving obstacles against today's step at the same size.
 
     python benchmarks/step_time.py [--sizes 4 100 1000 10000] [--steps 20] [--repeats 5]
+        [--planners paper orca ...]
 
-Every row is the `swarm` scenario with N = 72 directions and neighbours on, timed as whole steps
-of the loop itself (`troop.core.loop.run_steps`: the world's obstacles at step k, the sensor, the
-planner, motion, perturbation, safe distance, arrivals, the smallest separation): the median of
-`--steps` steps after one warm-up step, best of `--repeats` runs (a fresh scenario each), rows of
-one size interleaved so that the machine's load hits them alike. Beside it, the best time of
-`np.exp(x, out=buf)` over m*N*n float64 values into a preallocated buffer (n obstacles): the
-floor any implementation of eq. (12) on the contour must pay; `ratio` says how close it comes.
-`vs today` is the row's step over today's (full knowledge, static obstacles) at the same size.
+Every row is the `swarm` scenario with neighbours on (N = 72 directions for a sampling
+planner), timed as whole steps of the loop itself (`troop.core.loop.run_steps`: the world's
+obstacles at step k, the sensor, the planner, motion, perturbation, safe distance, arrivals, the
+smallest separation): the median of `--steps` steps after one warm-up step, best of `--repeats`
+runs (a fresh scenario each), rows of one size and planner interleaved so that the machine's
+load hits them alike. Beside it, the best time of `np.exp(x, out=buf)` over m*N*n float64 values
+into a preallocated buffer (n obstacles): the floor any implementation of eq. (12) on the
+contour must pay; `ratio` says how close it comes (for every planner against the same floor).
+`vs today` is the row's step over today's (full knowledge, static obstacles) at the same size
+with the same planner; `agent-steps/s` is vehicles per second of step. `--planners` names
+options of the `planner` group (default: paper alone).
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from troop.app.configs import compose_config
+from troop.config.schema import ContourPlannerConfig
 from troop.core.loop import run_steps
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
@@ -41,6 +46,7 @@ class Row:
     obstacles: int
     world: str  # what differs from today's step
     overrides: tuple[str, ...]  # the config overrides that make it so
+    planner: str = "paper"  # the `planner` option
 
     def config_overrides(self) -> tuple[str, ...]:
         return (
@@ -48,9 +54,15 @@ class Row:
             f"scenario.layout.n_vehicles={self.vehicles}",
             f"scenario.layout.n_groups={min(4, self.vehicles)}",
             f"scenario.obstacles.count={self.obstacles}",
-            f"planner.n_directions={N_DIRECTIONS}",
+            *planner_overrides(self.planner),
             *self.overrides,
         )
+
+
+def planner_overrides(planner: str) -> tuple[str, ...]:
+    """The planner option, with N = 72 directions if it samples a contour."""
+    sampled = isinstance(compose_config(f"planner={planner}").planner, ContourPlannerConfig)
+    return (f"planner={planner}", *([f"planner.n_directions={N_DIRECTIONS}"] * sampled))
 
 
 def step_ms(row: Row, steps: int) -> float:
@@ -76,22 +88,23 @@ def bare_exp_ms(values: int, repeats: int = 7) -> float:
     return 1e3 * best
 
 
-def groups(sizes: list[int]) -> list[list[Row]]:
-    """Rows timed together, today's step first in each group."""
+def groups(sizes: list[int], planner: str) -> list[list[Row]]:
+    """Rows of `planner` timed together, today's step first in each group."""
     sensing = [
         [
-            Row(m, N_OBSTACLES, "today", ()),
-            Row(m, N_OBSTACLES, "sensing=local (shared, range 4)", ("sensing=local",)),
+            Row(m, N_OBSTACLES, "today", (), planner),
+            Row(m, N_OBSTACLES, "sensing=local (shared, range 4)", ("sensing=local",), planner),
         ]
         for m in sizes
     ]
     moving = [
-        Row(MOVING_VEHICLES, MOVING_OBSTACLES, "today", ()),
+        Row(MOVING_VEHICLES, MOVING_OBSTACLES, "today", (), planner),
         Row(
             MOVING_VEHICLES,
             MOVING_OBSTACLES,
             "motion=constant_velocity",
             ("scenario.obstacles.motion=constant_velocity",),
+            planner,
         ),
     ]
     return [*sensing, moving]
@@ -110,18 +123,20 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[4, 100, 1000, 10000])
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--planners", nargs="+", default=["paper"], help="planner options")
     args = parser.parse_args()
     print(
         f"{'vehicles':>9} {'ms/step':>9} {'bare exp ms':>12} {'ratio':>7} "
-        f"{'obstacles':>9} {'vs today':>8}  world"
+        f"{'obstacles':>9} {'vs today':>8} {'agent-steps/s':>13} {'planner':>8}  world"
     )
-    for rows in groups(args.sizes):
+    for rows in (rows for planner in args.planners for rows in groups(args.sizes, planner)):
         times = best_ms(rows, args.steps, args.repeats)
         for row, step in zip(rows, times, strict=True):
             bare = bare_exp_ms(row.vehicles * N_DIRECTIONS * row.obstacles)
             print(
                 f"{row.vehicles:>9} {step:>9.2f} {bare:>12.3f} {step / bare:>7.1f} "
-                f"{row.obstacles:>9} {step / times[0]:>8.2f}  {row.world}",
+                f"{row.obstacles:>9} {step / times[0]:>8.2f} {row.vehicles / step * 1e3:>13,.0f} "
+                f"{row.planner:>8}  {row.world}",
                 flush=True,
             )
 

@@ -21,6 +21,7 @@ from troop.core.planners.orca import (
     OrcaPlanner,
     inside_polygons,
     known_discs,
+    near_discs,
     polygon_vertices,
     preferred_velocities,
 )
@@ -114,6 +115,14 @@ def test_the_troop_plans_with_the_union_of_what_its_vehicles_know():
     np.testing.assert_allclose(pooled[1], [1.5, 2.5])
 
 
+def test_near_discs_are_those_within_twice_the_reach_of_a_vehicle_by_hand():
+    positions = np.array([[0.0, 0.0], [20.0, 0.0]])
+    centres = np.array([[0.0, 7.0], [0.0, 7.2], [20.0, -6.0], [10.0, 0.0]])
+    radii = np.full(4, 1.0)  # squares: circumradius sqrt(2)
+    near = near_discs(positions, centres, radii, 4, reach=2.8)  # within 5.6 + 1.414
+    assert near.tolist() == [True, False, True, False]
+
+
 # --- ORCA through the loop -------------------------------------------------------------------
 
 
@@ -151,9 +160,16 @@ def test_two_head_on_vehicles_keep_two_radii_apart_and_both_arrive(orca_scenario
     assert np.abs(positions[:, :, 1]).max() > 0.1  # they went round each other, not through
 
 
-def test_a_vehicle_goes_round_a_disc_in_its_way_without_entering_its_core(orca_scenario):
-    disc = ObstacleSpec(centre=[0.0, 0.0], weight=5.0, width=1.5)
-    scenario, config = orca_scenario([[-5.0, 0.0]], [[5.0, 0.0]], [disc])
+@pytest.mark.parametrize(
+    "centre",
+    [
+        [-4.0, 0.0],  # 5 ahead: in the simulator from the start
+        [5.0, 0.0],  # 14 ahead: beyond 2 reach + its circumradius, added once the vehicle moved
+    ],
+)
+def test_a_vehicle_goes_round_a_disc_in_its_way_without_entering_its_core(orca_scenario, centre):
+    disc = ObstacleSpec(centre=centre, weight=5.0, width=1.5)
+    scenario, config = orca_scenario([[-9.0, 0.0]], [[9.0, 0.0]], [disc])
     tally, positions, _ = simulated(scenario, config.planner, 0)
     verdict = judge(scenario, positions, tally.arrival_step)
     assert verdict.arrived and verdict.core_entries == 0

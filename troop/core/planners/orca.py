@@ -11,8 +11,10 @@ Every step RVO2 is given each vehicle's position and velocity (its last displace
 loop's perturbation, safe-distance rule and clamp move vehicles outside ORCA. Obstacles are
 discs of `core` x v_i, each the convex polygon of `obstacle_sides` sides around it
 (counter-clockwise, as RVO2 takes them). RVO2 shares its obstacles between all agents, so ORCA
-plans with the union of the obstacles the vehicles know; the simulator is rebuilt whenever that
-union changes (moving obstacles: every step), since RVO2 cannot remove an obstacle.
+plans with the union of the obstacles the vehicles know. RVO2 cannot remove an obstacle and
+builds its obstacle tree in time growing faster than the square of the edges, so the simulator
+holds only the obstacles near the troop (`near_discs`) and is rebuilt when that union changes
+(moving obstacles: every step) or a vehicle has moved far enough to need others.
 Arrays: positions (m, 2), velocities (m, 2), obstacle centres (n, 2).
 """
 
@@ -25,7 +27,7 @@ import pyrvo
 
 from troop.config.schema import OrcaPlannerConfig
 from troop.core.planners.base import CostTerms, Plan, TroopRules
-from troop.core.sensing import KnownObstacles, Perception
+from troop.core.sensing import KnownObstacles, Perception, close_pairs
 from troop.core.world import Obstacles
 
 if TYPE_CHECKING:  # troop.core.scenario imports the planners' package
@@ -84,8 +86,22 @@ def knowers_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
     return np.sum(values * weights, axis=0) / np.sum(weights, axis=0)
 
 
+def near_discs(
+    positions: np.ndarray, centres: np.ndarray, radii: np.ndarray, sides: int, reach: float
+) -> np.ndarray:
+    """(n,) bool: the discs whose polygon (circumradius radius / cos(pi / sides)) comes within
+    2 reach of a vehicle. RVO2 considers an obstacle's edges within reach = tau_obst v_max + r
+    of an agent: these are all it can consider until some vehicle has moved reach."""
+    circumradii = radii / np.cos(np.pi / sides)
+    _, peak = close_pairs(positions, centres, circumradii + 2.0 * reach)
+    near = np.zeros(len(centres), dtype=bool)
+    near[peak] = True
+    return near
+
+
 class RvoTroop:
-    """One RVO2 simulator: the troop as agents (in vehicle order), the obstacles as polygons."""
+    """One RVO2 simulator: the troop as agents (in vehicle order), the obstacles near it as
+    polygons, built for the troop's obstacles and the vehicles' positions at one step."""
 
     def __init__(
         self,
@@ -94,26 +110,34 @@ class RvoTroop:
         positions: np.ndarray,
         velocities: np.ndarray,
         max_speeds: np.ndarray,
-        polygons: np.ndarray,
+        discs: tuple[np.ndarray, np.ndarray],
     ) -> None:
+        c = config
+        self.reach = c.time_horizon_obstacles * float(np.max(max_speeds, initial=0.0)) + c.radius
+        self.anchor, self.discs = positions, discs  # what it was built for
+        centres, radii = discs
+        near = near_discs(positions, centres, radii, c.obstacle_sides, self.reach)
         self.simulator = pyrvo.RVOSimulator()
         self.simulator.set_time_step(dt)
-        for polygon in polygons.tolist():
+        for polygon in polygon_vertices(centres[near], radii[near], c.obstacle_sides).tolist():
             self.simulator.add_obstacle(polygon)
         self.simulator.process_obstacles()
-        c = config
-        agent = (
-            c.neighbour_distance,
-            c.max_neighbours,
-            c.time_horizon,
-            c.time_horizon_obstacles,
-            c.radius,
-        )
-        for p, v, vmax in zip(
-            positions.tolist(), velocities.tolist(), max_speeds.tolist(), strict=True
-        ):
-            self.simulator.add_agent(p, *agent, vmax, v)
+        horizons = (c.time_horizon, c.time_horizon_obstacles)
+        rows = zip(positions.tolist(), velocities.tolist(), max_speeds.tolist(), strict=True)
+        for p, v, vmax in rows:
+            self.simulator.add_agent(
+                p, c.neighbour_distance, c.max_neighbours, *horizons, c.radius, vmax, v
+            )
         self.max_speeds = max_speeds
+
+    def serves(self, positions: np.ndarray, discs: tuple[np.ndarray, np.ndarray]) -> bool:
+        """It holds every obstacle RVO2 considers now: the troop's obstacles are those it was
+        built for and no vehicle has moved `reach` since (speed limits only fall: arrivals)."""
+        if len(positions) != len(self.anchor):
+            return False
+        same = all(np.array_equal(a, b) for a, b in zip(self.discs, discs, strict=True))
+        moved = np.einsum("ij,ij->i", positions - self.anchor, positions - self.anchor)
+        return same and bool(np.all(moved < self.reach**2))
 
     def velocities(
         self,
@@ -149,8 +173,7 @@ class OrcaPlanner(TroopRules):
         self.steps = scenario.steps  # (m,) lambda_i
         self.dt = scenario.dt
         self.goal_tolerance = scenario.goal_tolerance
-        self.troop: RvoTroop | None = None
-        self.discs: tuple[np.ndarray, np.ndarray] | None = None  # the troop's obstacles
+        self.troop: RvoTroop | None = None  # built at the first step
 
     def plan(
         self,
@@ -188,15 +211,11 @@ class OrcaPlanner(TroopRules):
         max_speeds: np.ndarray,
         known: KnownObstacles,
     ) -> RvoTroop:
-        """The run's RVO2 simulator, rebuilt when the troop's obstacles changed."""
-        centres, radii = known_discs(known, self.config.core)
-        same = self.discs is not None and all(
-            np.array_equal(a, b) for a, b in zip(self.discs, (centres, radii), strict=True)
-        )
-        if self.troop is None or not same or len(self.troop.max_speeds) != len(positions):
-            polygons = polygon_vertices(centres, radii, self.config.obstacle_sides)
-            self.troop = RvoTroop(self.config, self.dt, positions, velocities, max_speeds, polygons)
-            self.discs = (centres, radii)
+        """The run's RVO2 simulator, rebuilt when it no longer serves (`RvoTroop.serves`):
+        RVO2 cannot remove an obstacle."""
+        discs = known_discs(known, self.config.core)
+        if self.troop is None or not self.troop.serves(positions, discs):
+            self.troop = RvoTroop(self.config, self.dt, positions, velocities, max_speeds, discs)
         return self.troop
 
     def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:
