@@ -1,10 +1,10 @@
 """The planner interface: at every pose the loop asks a planner where each vehicle heads.
 
-A planner is built from its config (one schema per option of the `planner` config group, see
-`troop.core.planners.make_planner`) and answers `plan` for the whole troop at once. Its decision
-data are four term vectors per vehicle (`CostTerms`, logged as troop.CostVectors): a sampling
-planner's cost over its N contour directions; any other planner says in `log_metadata()["decision"]`
-(`DECISION_KINDS`) what its L entries are.
+A planner is built for one run from its config (one schema per option of the `planner` config
+group) and the scenario (see `troop.core.planners.make_planner`), and answers `plan` for the
+whole troop at once. Its decision data are four term vectors per vehicle (`CostTerms`, logged as
+troop.CostVectors): a sampling planner's cost over its N contour directions; any other planner
+says in `log_metadata()["decision"]` (`DECISION_KINDS`) what its L entries are.
 """
 
 from __future__ import annotations
