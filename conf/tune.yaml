@@ -17,7 +17,7 @@ hydra:
     sampler:                    # TPE (the sweeper's default sampler)
       seed: 0                   # the same seed, the same trials
     direction: maximize
-    n_trials: 40
+    n_trials: 24                # the same budget for every planner (README, "Fair tuning")
     n_jobs: 1                   # one trial at a time, in this process: deterministic
     # A trial whose values break a rule returns no number (None): the sweeper records a failed
     # trial and goes on. A trial that raises (a bug) is re-raised: the tuning stops there.

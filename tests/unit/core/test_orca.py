@@ -194,6 +194,7 @@ def test_the_plan_is_the_chosen_velocity_and_its_decision_data(orca_scenario):
     step = records[41].positions - records[40].positions
     np.testing.assert_allclose(step, costs.composite * scenario.dt, atol=1e-12)
     assert np.linalg.norm(costs.neighbour, axis=1).min() > 0  # ORCA changed both velocities
+    assert costs.chosen.tolist() == [0, 0]  # no candidates: the logged `chosen` is 0
 
 
 def test_arrived_vehicles_prefer_and_get_rest(orca_scenario):

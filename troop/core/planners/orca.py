@@ -26,7 +26,7 @@ import numpy as np
 import pyrvo
 
 from troop.config.schema import OrcaPlannerConfig
-from troop.core.planners.base import CostTerms, Plan, TroopRules
+from troop.core.planners.base import EntryTerms, Plan, TroopRules
 from troop.core.sensing import KnownObstacles, Perception, close_pairs
 from troop.core.world import Obstacles
 
@@ -190,7 +190,7 @@ class OrcaPlanner(TroopRules):
         chosen = troop.velocities(positions, velocities, preferred, max_speeds)
         speed = np.linalg.norm(chosen, axis=1)
         along = np.where(speed[:, None] > 0, chosen, preferred)
-        costs = CostTerms(preferred, np.zeros_like(chosen), chosen - preferred, chosen)
+        costs = EntryTerms(preferred, np.zeros_like(chosen), chosen - preferred, chosen)
         return Plan(
             np.arctan2(along[:, 1], along[:, 0]),
             costs,
