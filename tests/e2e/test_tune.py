@@ -71,13 +71,13 @@ def test_the_same_tuning_gives_the_same_trials(tiny: Path) -> None:
 
 def test_the_best_trial_becomes_a_planner_config_that_composes(tiny: Path) -> None:
     conf = tiny.parent / "conf"
-    out = conf / "planner" / "paper_tuned.yaml"
+    out = conf / "planner" / "tiny_tuned.yaml"  # not a shipped name: the shipped one would win
     out.parent.mkdir(parents=True)
     assert_ok(python(tiny.parent, "-m", "troop.tuned", tiny, "--out", out))
     text = out.read_text()
     assert text.startswith(f"# planner=paper tuned by `python -m troop.tune {shlex.join(TINY)}")
     assert "# 4 trials (2 failed), TPESampler seed 0, seeds 0..1 on passino;" in text
-    config = compose_config("planner=paper_tuned", f"hydra.searchpath=[file://{conf}]")
+    config = compose_config("planner=tiny_tuned", f"hydra.searchpath=[file://{conf}]")
     planner = config.planner
     tuned = {f"planner.{key}": value for key, value in vars(planner).items()}
     tuned["planner.perturbation.fraction"] = planner.perturbation.fraction
