@@ -58,7 +58,7 @@ def test_the_shipped_tuning_of_paper(tmp_path: Path) -> None:
         about = check_tuning(config, "tune")
     assert about == {
         "planner": "paper",
-        "trials": 40,
+        "trials": 24,
         "sampler": "TPESampler seed 0",
         "seeds": [0, 49],
         "scenarios": ["two_groups", "open_field"],
