@@ -21,6 +21,7 @@ from troop.core.escape import (
     with_escape,
     with_peaks,
 )
+from troop.core.judge import Verdict, run_seeds
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
 from troop.core.seeding import stream
@@ -187,3 +188,27 @@ def test_the_wrapper_keeps_the_inner_planners_interface(strategy: str) -> None:
         **{key: getattr(config, key) for key in own},
     }
     assert planner.log_metadata() == inner.log_metadata() | {"escape": entry}
+
+
+@pytest.mark.parametrize(
+    ("planner", "seed", "freed_by"),
+    [
+        ("khatib", 110, ("virtual_obstacle", "random_walk")),  # a local minimum of Khatib's field
+        ("orca", 111, ("random_walk",)),  # stopped for good in front of an obstacle group
+    ],
+)
+def test_escape_frees_the_other_planners_on_open_field(
+    planner: str, seed: int, freed_by: tuple[str, ...]
+) -> None:
+    """Escape wraps any planner: open_field runs in which a vehicle of `planner` stays stuck
+    (all found in the held-out comparison) succeed with the strategies that free them."""
+
+    def verdict(strategy: str) -> Verdict:
+        config = compose_config(
+            "scenario=open_field", f"planner={planner}", f"planner/escape={strategy}"
+        )
+        return run_seeds(config, [seed])[0]
+
+    assert not verdict("none").arrived
+    for strategy in freed_by:
+        assert verdict(strategy).success
