@@ -25,6 +25,11 @@ DECISION_KINDS = {  # log_metadata()["decision"]["kind"] of a planner without a 
 }
 
 
+def decision_metadata(kind: str) -> dict[str, Any]:
+    """troop.world's `decision` entry of a planner without a contour (a kind of DECISION_KINDS)."""
+    return {"kind": kind, "entries": list(DECISION_KINDS[kind])}
+
+
 @dataclass(frozen=True)
 class CostTerms:
     """The weighted terms of every vehicle's decision, each (m, L): a sampling planner's costs

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from troop.config.schema import KhatibPlannerConfig
-from troop.core.planners.base import DECISION_KINDS, Contour, EntryTerms, Plan, TroopRules
+from troop.core.planners.base import Contour, EntryTerms, Plan, TroopRules, decision_metadata
 from troop.core.planners.contour import neighbour_pairs
 from troop.core.sensing import Perception, close_pairs
 from troop.core.world import Obstacles
@@ -158,7 +158,7 @@ class KhatibPlanner(TroopRules):
         """The parameters a reader needs to recompute the logged potentials (troop.world)."""
         c = self.config
         return {
-            "decision": {"kind": "potential", "entries": list(DECISION_KINDS["potential"])},
+            "decision": decision_metadata("potential"),
             "k_att": c.k_att,
             "switch_distance": c.switch_distance,
             "eta": c.eta,

@@ -26,7 +26,7 @@ import numpy as np
 import pyrvo
 
 from troop.config.schema import OrcaPlannerConfig
-from troop.core.planners.base import EntryTerms, Plan, TroopRules
+from troop.core.planners.base import EntryTerms, Plan, TroopRules, decision_metadata
 from troop.core.sensing import KnownObstacles, Perception, close_pairs
 from troop.core.world import Obstacles
 
@@ -228,7 +228,7 @@ class OrcaPlanner(TroopRules):
         """The decision entries and ORCA's parameters (troop.world)."""
         c = self.config
         return {
-            "decision": {"kind": "velocity", "entries": ["vx", "vy"]},
+            "decision": decision_metadata("velocity"),
             "radius": c.radius,
             "neighbour_distance": c.neighbour_distance,
             "max_neighbours": c.max_neighbours,
