@@ -1,8 +1,8 @@
 """Escape from local minima: a wrapper around any planner (`planner/escape`).
 
 A vehicle is stuck at pose k when it is away from its goal and d_(k-W) - d_k < min_progress,
-d its distance to the goal and W the window; away: farther than `goal_zone` from it and than the
-goal tolerance (an arrived vehicle is never stuck). Its history restarts while it escapes.
+d its distance to the goal and W the window; away: not arrived and farther than `goal_zone`
+from it (an arrived vehicle is never stuck). Its history restarts while it escapes.
 
 - `virtual_obstacle` (Park & Lee 2003): a stuck vehicle drops a repulsive peak, weight c_v and
   width v_v, at its position into its own map: from then on it plans with the obstacles it knows
@@ -31,7 +31,8 @@ from troop.core.scenario import Scenario
 from troop.core.sensing import KnownObstacles, Perception
 from troop.core.world import Obstacles
 
-Pose = tuple[np.ndarray, np.ndarray, np.ndarray]  # positions, predicted, targets, each (m, D)
+Pose = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # positions, predicted, targets
+# (m, D) and arrived (m,): the first arguments of Planner.plan
 
 
 class StuckTest:
@@ -64,7 +65,7 @@ class Strategy(Protocol):
         self, stuck: np.ndarray, inner: Planner, pose: Pose, seen: Perception
     ) -> tuple[Plan, np.ndarray]:
         """The (m,) `stuck` vehicles start escaping; `inner` plans at `pose` (positions,
-        predicted, targets) from `seen` -> the plan and (m,) who is escaping."""
+        predicted, targets, arrived) from `seen` -> the plan and (m,) who is escaping."""
         ...
 
 
@@ -165,10 +166,8 @@ class Escape:
     """`inner`, with every vehicle stuck in a local minimum escaping by `strategy`. It holds
     the run's history: one per run (`with_escape`)."""
 
-    def __init__(
-        self, inner: Planner, config: EscapeConfig, strategy: Strategy, zone: float, m: int
-    ) -> None:
-        self.inner, self.config, self.strategy, self.zone = inner, config, strategy, zone
+    def __init__(self, inner: Planner, config: EscapeConfig, strategy: Strategy, m: int) -> None:
+        self.inner, self.config, self.strategy = inner, config, strategy
         self.test = StuckTest(config.window, config.min_progress, m)
 
     @property
@@ -193,11 +192,12 @@ class Escape:
         positions: np.ndarray,
         predicted: np.ndarray,
         targets: np.ndarray,
+        arrived: np.ndarray,
         perception: Perception,
     ) -> Plan:
         distance = np.linalg.norm(positions - targets, axis=1)
-        stuck = self.test.update(distance, distance > self.zone)
-        pose = (positions, predicted, targets)
+        stuck = self.test.update(distance, ~arrived & (distance > self.config.goal_zone))
+        pose = (positions, predicted, targets, arrived)
         plan, escaping = self.strategy.plan(stuck, self.inner, pose, perception)
         self.test.restart(escaping)
         return plan
@@ -235,5 +235,4 @@ def with_escape(
         strategy = VirtualObstacles(config, dims)
     else:
         strategy = RandomWalk(config, scenario, planner.perturbation, rng)
-    zone = max(config.goal_zone, scenario.goal_tolerance or 0.0)
-    return Escape(planner, config, strategy, zone, m)
+    return Escape(planner, config, strategy, m)

@@ -111,7 +111,9 @@ def simulate(
         obstacles = world.obstacles_at(k)
         perception = sensor.observe(k, state.positions, obstacles)
         started = time.perf_counter()
-        plan = planner.plan(state.positions, state.predicted, scenario.targets, perception)
+        plan = planner.plan(
+            state.positions, state.predicted, scenario.targets, state.arrived, perception
+        )
         seconds = time.perf_counter() - started
         separation = min_separation(state.positions)
         yield StepRecord(k, state, plan.costs, separation, seconds, obstacles, perception)

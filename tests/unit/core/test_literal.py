@@ -145,8 +145,13 @@ def test_one_sequential_plan_step_by_hand(
     )
     scenario = build_scenario(scenario_config, 0)
     planner = make_planner(config.planner, scenario)
+    none_arrived = np.zeros(len(scenario.starts), dtype=bool)
     plan = planner.plan(
-        scenario.starts, scenario.starts, scenario.targets, exact(scenario.world.obstacles)
+        scenario.starts,
+        scenario.starts,
+        scenario.targets,
+        none_arrived,
+        exact(scenario.world.obstacles),
     )
     root101 = math.sqrt(101.0)
     np.testing.assert_allclose(plan.costs.goal, [[root101, 9, root101, 11]] * 2, rtol=1e-12)

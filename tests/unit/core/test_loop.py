@@ -151,7 +151,9 @@ def test_advance_moves_along_the_planned_heading_by_the_vehicles_step(
     state = initial_state(scenario)
     planner = make_planner(config.planner, scenario)
     perception = exact(scenario.world.obstacles)
-    plan = planner.plan(state.positions, state.predicted, scenario.targets, perception)
+    plan = planner.plan(
+        state.positions, state.predicted, scenario.targets, state.arrived, perception
+    )
     plan = replace(plan, headings=np.array([0.0, 0.5 * math.pi]))
     rng = np.random.default_rng(0)
     moved = advance(state, plan, scenario, planner, rng)

@@ -29,6 +29,7 @@ from troop.core.scenario import Scenario, build_scenario
 from troop.core.sensing import KnownObstacles, exact
 from troop.core.world import Obstacles
 
+NONE_ARRIVED = np.zeros(2, dtype=bool)  # for the two-vehicle troops below
 # --- the pieces ------------------------------------------------------------------------------
 
 
@@ -201,7 +202,8 @@ def test_arrived_vehicles_prefer_and_get_rest(orca_scenario):
     scenario, config = orca_scenario([[8.0, -8.0], [-5.0, 5.0]], [[8.5, -8.0], [5.0, 5.0]])
     planner = make_planner(config.planner, scenario)
     none = Obstacles(np.zeros((0, 2)), np.zeros(0), np.zeros(0))
-    plan = planner.plan(scenario.starts, scenario.starts, scenario.targets, exact(none))
+    arrived = np.array([True, False])  # vehicle 0 starts within its goal's tolerance
+    plan = planner.plan(scenario.starts, scenario.starts, scenario.targets, arrived, exact(none))
     assert plan.speeds is not None
     assert plan.speeds[0] == 0.0 and plan.costs.goal[0].tolist() == [0.0, 0.0]
     assert plan.costs.composite[0].tolist() == [0.0, 0.0]
@@ -218,10 +220,10 @@ def test_a_planner_that_saw_other_obstacles_plans_as_a_fresh_one(orca_scenario):
     predicted = positions + np.array([[0.1, 0.0], [-0.1, 0.0]])
     used = make_planner(config.planner, scenario)
     for obstacles in (here, there):
-        used.plan(positions, predicted, scenario.targets, exact(obstacles))
-    again = used.plan(positions, predicted, scenario.targets, exact(here))
+        used.plan(positions, predicted, scenario.targets, NONE_ARRIVED, exact(obstacles))
+    again = used.plan(positions, predicted, scenario.targets, NONE_ARRIVED, exact(here))
     fresh = make_planner(config.planner, scenario).plan(
-        positions, predicted, scenario.targets, exact(here)
+        positions, predicted, scenario.targets, NONE_ARRIVED, exact(here)
     )
     np.testing.assert_array_equal(again.costs.composite, fresh.costs.composite)
     np.testing.assert_array_equal(again.headings, fresh.headings)

@@ -394,7 +394,7 @@ def test_contour_planner_heads_for_the_cheapest_contour_point(
     assert contour.perturbation is config.perturbation
     assert contour.contour.radius == config.contour_radius
     np.testing.assert_array_equal(contour.contour.angles, contour_angles(config.n_directions))
-    plan = contour.plan(positions, predicted, targets, exact(obs))
+    plan = contour.plan(positions, predicted, targets, np.zeros(len(positions), bool), exact(obs))
     assert isinstance(plan, Plan)
     expected = contour_costs(positions, predicted, targets, exact(obs), config)
     for term in ("goal", "obstacle", "neighbour", "composite"):

@@ -102,11 +102,13 @@ class Planner(Protocol):
         positions: np.ndarray,
         predicted: np.ndarray,
         targets: np.ndarray,
+        arrived: np.ndarray,
         perception: Perception,
     ) -> Plan:
         """positions, predicted (next pose of each vehicle, as the others expect it) and
-        targets (m, D), what the troop perceives at this step (the obstacles each vehicle knows,
-        the neighbours it sees) -> the chosen headings and their costs."""
+        targets (m, D), arrived (m,) (the loop never moves those again), what the troop perceives
+        at this step (the obstacles each vehicle knows, the neighbours it sees) -> the chosen
+        headings and their costs."""
         ...
 
     def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:

@@ -214,6 +214,7 @@ class ContourPlanner(TroopRules):
         positions: np.ndarray,
         predicted: np.ndarray,
         targets: np.ndarray,
+        arrived: np.ndarray,
         perception: Perception,
     ) -> Plan:
         costs = contour_costs(positions, predicted, targets, perception, self.config)

@@ -149,6 +149,7 @@ class KhatibPlanner(TroopRules):
         positions: np.ndarray,
         predicted: np.ndarray,
         targets: np.ndarray,
+        arrived: np.ndarray,
         perception: Perception,
     ) -> Plan:
         terms = potential_terms(positions, predicted, targets, perception, self.config)

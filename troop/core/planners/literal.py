@@ -65,6 +65,7 @@ class LiteralPlanner:
         positions: np.ndarray,
         predicted: np.ndarray,
         targets: np.ndarray,
+        arrived: np.ndarray,
         perception: Perception,
     ) -> Plan:
         costs = literal_costs(positions, targets, perception, self.config)

@@ -172,7 +172,6 @@ class OrcaPlanner(TroopRules):
         self.perturbation = config.perturbation
         self.steps = scenario.steps  # (m,) lambda_i
         self.dt = scenario.dt
-        self.goal_tolerance = scenario.goal_tolerance
         self.troop: RvoTroop | None = None  # built at the first step
 
     def plan(
@@ -180,10 +179,10 @@ class OrcaPlanner(TroopRules):
         positions: np.ndarray,
         predicted: np.ndarray,
         targets: np.ndarray,
+        arrived: np.ndarray,
         perception: Perception,
     ) -> Plan:
         velocities = (predicted - positions) / self.dt  # the last displacement / dt
-        arrived = self.arrived(positions, targets)
         preferred = preferred_velocities(positions, targets, self.steps, self.dt, arrived)
         max_speeds = np.where(arrived, 0.0, self.steps / self.dt)
         troop = self.simulator(positions, velocities, max_speeds, perception.obstacles)
@@ -196,13 +195,6 @@ class OrcaPlanner(TroopRules):
             costs,
             np.clip(speed * self.dt / self.steps, 0.0, 1.0),
         )
-
-    def arrived(self, positions: np.ndarray, targets: np.ndarray) -> np.ndarray:
-        """(m,) within the goal tolerance: exactly the loop's arrived vehicles, which it never
-        moves again."""
-        if self.goal_tolerance is None:
-            return np.zeros(len(positions), dtype=bool)
-        return np.linalg.norm(positions - targets, axis=1) <= self.goal_tolerance
 
     def simulator(
         self,
