@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from troop.app.configs import compose_config
-from troop.config.schema import ContourPlannerConfig
+from troop.config.schema import SampledPlannerConfig
 from troop.core.loop import run_steps
 from troop.core.planners import make_planner
 from troop.core.scenario import build_scenario
@@ -61,7 +61,7 @@ class Row:
 
 def planner_overrides(planner: str) -> tuple[str, ...]:
     """The planner option, with N = 72 directions if it samples a contour."""
-    sampled = isinstance(compose_config(f"planner={planner}").planner, ContourPlannerConfig)
+    sampled = isinstance(compose_config(f"planner={planner}").planner, SampledPlannerConfig)
     return (f"planner={planner}", *([f"planner.n_directions={N_DIRECTIONS}"] * sampled))
 
 

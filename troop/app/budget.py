@@ -21,13 +21,13 @@ from pathlib import Path
 
 from troop.config.schema import (
     Config,
-    ContourPlannerConfig,
     CostSelection,
-    LiteralPlannerConfig,
     ObstacleMotion,
+    SampledPlannerConfig,
     SensingMemory,
     Viewer,
 )
+from troop.core.planners import decision_width
 from troop.errors import UserError
 
 FORCE = "TROOP_FORCE"  # =1: run even when the estimate exceeds the available memory
@@ -82,17 +82,14 @@ def estimate(config: Config) -> list[Term]:
     scenario, record = config.scenario, config.record
     m = n_vehicles(config)
     n = scenario.obstacles.count + len(scenario.obstacles.fixed)
-    directions = (
-        config.planner.n_directions
-        if isinstance(config.planner, (ContourPlannerConfig, LiteralPlannerConfig))
-        else 1
-    )
+    directions = decision_width(config.planner)  # L: N, or a decision's entries
+    contour = isinstance(config.planner, SampledPlannerConfig)
     c = cost_vehicles(config, m)
     vehicles = (
         "scenario.layout.n_vehicles" if scenario.layout.n_vehicles else "scenario.starts",
         m,
     )
-    sampled = ("planner.n_directions", directions)
+    sampled = ("planner.n_directions" if contour else "planner", directions)
     obstacles = ("scenario.obstacles.count", n)
     recorded = ("record.costs.vehicles", c)
     cells = record.map_cells**2

@@ -107,17 +107,24 @@ class PlannerConfig:
 
 
 @dataclass
-class ContourPlannerConfig(PlannerConfig):
-    """The sampled-contour planner of Sanyal et al. (2012) (Section 4.1) and Passino."""
+class SampledPlannerConfig(PlannerConfig):
+    """What the planners that score a sampled contour share (Section 4.1, Steps 1-5)."""
 
     n_directions: int = field(metadata=rules(at_least(3), counted))  # N: points, theta_m = m*2*pi/N
     contour_radius: float = field(metadata=rules(positive))  # r: radius of the sampled contour
     w_obstacle: float = field(metadata=rules(nonnegative))  # w1
-    obstacle_combine: ObstacleCombine  # sum (eq. 12) or max (Passino) of the peaks
+    obstacle_combine: ObstacleCombine  # sum (eq. 12) or max (Passino; the pseudo-code's "the
+    # furthest obstacle distance" read literally) of the peaks
     obstacle_cutoff: float | None = field(metadata=rules(optional(positive)))  # drop obstacles
     # farther than r + this many v_i (null: never)
     w_goal: float = field(metadata=rules(nonnegative))  # w2
     goal_cost: GoalCost
+
+
+@dataclass
+class ContourPlannerConfig(SampledPlannerConfig):
+    """The sampled-contour planner of Sanyal et al. (2012) (Section 4.1) and Passino."""
+
     w_neighbour: float = field(metadata=rules(nonnegative))  # other vehicles' peaks (0: off)
     neighbour_width: float = field(metadata=rules(gaussian_width))  # width of a neighbour's peak
     neighbour_cutoff: float = field(metadata=rules(positive))  # peaks beyond this many widths
@@ -126,18 +133,10 @@ class ContourPlannerConfig(PlannerConfig):
 
 
 @dataclass
-class LiteralPlannerConfig(PlannerConfig):
+class LiteralPlannerConfig(SampledPlannerConfig):
     """The paper's pseudo-code read as written (Section 4.1, Steps 1-16): obstacle and goal terms
     only, Step 10 on consecutive pairs, clamping at the start of each step."""
 
-    n_directions: int = field(metadata=rules(at_least(3), counted))  # N: points, theta_m = m*2*pi/N
-    contour_radius: float = field(metadata=rules(positive))  # r: radius of the sampled contour
-    w_obstacle: float = field(metadata=rules(nonnegative))  # w1
-    obstacle_combine: ObstacleCombine  # sum (eq. 12) or max ("the furthest obstacle distance")
-    obstacle_cutoff: float | None = field(metadata=rules(optional(positive)))  # drop obstacles
-    # farther than r + this many v_i (null: never)
-    w_goal: float = field(metadata=rules(nonnegative))  # w2
-    goal_cost: GoalCost
     shift: float = field(metadata=rules(positive))  # Step 10: x_i moves this far along one axis
     perturbation: PerturbationConfig
 

@@ -19,8 +19,9 @@ from troop.config.schema import (
     LiteralPlannerConfig,
     OrcaPlannerConfig,
     PlannerConfig,
+    SampledPlannerConfig,
 )
-from troop.core.planners.base import Planner
+from troop.core.planners.base import DECISION_KINDS, Planner
 from troop.core.planners.contour import ContourPlanner
 from troop.core.planners.khatib import KhatibPlanner
 from troop.core.planners.literal import LiteralPlanner
@@ -43,6 +44,16 @@ PLANNERS: dict[str, tuple[type[PlannerConfig], Factory]] = {
     "khatib": (KhatibPlannerConfig, from_config(KhatibPlanner)),  # planner=khatib
     "orca": (OrcaPlannerConfig, OrcaPlanner),  # planner=orca
 }
+
+
+ENTRY_KINDS = {KhatibPlannerConfig: "potential", OrcaPlannerConfig: "velocity"}  # no contour
+
+
+def decision_width(config: PlannerConfig) -> int:
+    """L, the entries of each logged term vector: N for a sampling planner, else its kind's."""
+    if isinstance(config, SampledPlannerConfig):
+        return config.n_directions
+    return len(DECISION_KINDS[ENTRY_KINDS[type(config)]])
 
 
 def make_planner(config: PlannerConfig, scenario: Scenario) -> Planner:

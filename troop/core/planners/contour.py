@@ -17,8 +17,8 @@ from scipy.spatial import cKDTree
 from troop.config.schema import (
     ContourPlannerConfig,
     GoalCost,
-    LiteralPlannerConfig,
     ObstacleCombine,
+    SampledPlannerConfig,
 )
 from troop.core.geometry import unit_vectors
 from troop.core.peaks import peaks_on_contour
@@ -142,7 +142,7 @@ def goal_and_obstacle_costs(
     positions: np.ndarray,
     targets: np.ndarray,
     perception: Perception,
-    planner: ContourPlannerConfig | LiteralPlannerConfig,
+    planner: SampledPlannerConfig,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(m, N) w2 g and w1 M_p on every vehicle's contour (Step 3), over what it knows."""
     directions = unit_vectors(contour_angles(planner.n_directions))
@@ -186,9 +186,7 @@ def contour_costs(
     return CostTerms(goal, obstacle, neighbour, composite)
 
 
-def scoring_metadata(
-    contour: Contour, planner: ContourPlannerConfig | LiteralPlannerConfig
-) -> dict[str, Any]:
+def scoring_metadata(contour: Contour, planner: SampledPlannerConfig) -> dict[str, Any]:
     """The contour and the goal and obstacle terms' parameters, as troop.world holds them."""
     return {
         "contour_angles": contour.angles.tolist(),
