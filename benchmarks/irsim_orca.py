@@ -85,7 +85,7 @@ def irsim_seconds(m: int, steps: int) -> float:
     return seconds
 
 
-def troop_config(m: int) -> Config:
+def troop_config(m: int, steps: int) -> Config:
     """planner=orca on the circle: no obstacles, equal steps, the same agent radius."""
     config = compose_config("planner=orca", f"planner.radius={VEHICLE_RADIUS + SAFE_RADIUS}")
     radius, starts = circle(m)
@@ -100,6 +100,7 @@ def troop_config(m: int) -> Config:
         step_range=[SPEED * DT, SPEED * DT],
         vehicle_radius=VEHICLE_RADIUS,
         dt=DT,
+        max_steps=steps + 2,  # the warm-up and the timed steps, never cut by the default
         obstacles=replace(config.scenario.obstacles, count=0, region=None),
     )
     validate(scenario, "scenario")
@@ -108,7 +109,7 @@ def troop_config(m: int) -> Config:
 
 def troop_seconds(m: int, steps: int) -> float:
     """Seconds of `steps` whole steps of troop's loop after one warm-up step."""
-    config = troop_config(m)
+    config = troop_config(m, steps)
     scenario = build_scenario(config.scenario, config.seed)
     records = run_steps(config, scenario, make_planner(config.planner, scenario))
     stamps = [time.perf_counter() for _ in itertools.islice(records, steps + 2)]

@@ -28,7 +28,7 @@ from typing import Any
 import pandas as pd
 
 from pipelines import aggregate
-from pipelines.aggregate import CHOICE, runs_table, write_table
+from pipelines.aggregate import CHOICE, RATES, runs_table, write_table
 from pipelines.compare_figure import comparison_figure
 from pipelines.compare_report import markdown
 from pipelines.drawing import save
@@ -36,7 +36,6 @@ from pipelines.read import LogError
 from troop.atomic import write_atomically
 from troop.log_contract import COMPLETE
 
-RATES = ("success", "all_arrived")
 MEANS = (  # metrics averaged over complete runs, in the table's order
     "mean_path_ratio",
     "makespan",
@@ -132,12 +131,12 @@ def compare(paths: list[Path], out: Path | None = None) -> tuple[pd.DataFrame, d
     sources = ", ".join(map(str, paths))
     keys, tables = comparisons(runs, swept)
     for scenario, table in tables.items():
-        stem = out / file_stem(scenario)
+        stem = file_stem(scenario)  # may hold dots: never Path.with_suffix
         text = markdown(table, keys, scenario, sources)
-        write_atomically(stem.with_suffix(".md"), partial(Path.write_text, data=text))
-        write_table(out, stem.name, table)
-        save(comparison_figure(table, keys, scenario), stem.with_suffix(".png"))
-        written[scenario] = stem.with_suffix(".md")
+        write_atomically(out / f"{stem}.md", partial(Path.write_text, data=text))
+        write_table(out, stem, table)
+        save(comparison_figure(table, keys, scenario), out / f"{stem}.png")
+        written[scenario] = out / f"{stem}.md"
     return runs, written
 
 

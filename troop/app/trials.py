@@ -18,7 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from troop.app.configs import load_config, unbuilt
-from troop.app.preflight import one_line
+from troop.app.preflight import check_folder, one_line
 from troop.config.rules import validate
 from troop.config.schema import Config
 from troop.config.tuning import TuneConfig
@@ -127,6 +127,7 @@ def check_tuning(config: DictConfig, config_name: str) -> dict[str, Any]:
     """Check a tuning before its first trial (its folder, its fixed values on every scenario,
     the keys it searches) and describe it. Raises UserError."""
     folder = Path(config.hydra.sweep.dir)
+    check_folder(folder, "hydra.sweep.dir")
     if (folder / RESULTS_FILE).exists() or list(folder.glob(f"*/{TRIAL_FILE}")):
         raise UserError(f"hydra.sweep.dir: {folder} holds an earlier tuning; choose another")
     overrides = [str(o) for o in config.hydra.overrides.task]

@@ -18,6 +18,7 @@ from typing import Any, NoReturn
 
 import yaml
 
+from troop.app.configs import config_path
 from troop.app.trials import RESULTS_FILE, TUNING_FILE, trial_records, values_text
 from troop.atomic import write_atomically
 from troop.config.rules import safe_name
@@ -79,7 +80,10 @@ def tuned_text(folder: Path) -> tuple[str, str]:
 
 def shipped_planners() -> Path:
     """The `planner` group's folder of the shipped configs (the checkout's conf/planner)."""
-    return Path(str(importlib.resources.files("troop.conf") / "planner"))
+    shipped = config_path()
+    if shipped.startswith("pkg://"):
+        return Path(str(importlib.resources.files("troop.conf") / "planner"))
+    return Path(shipped) / "planner"
 
 
 def write_tuned(folder: Path, out: Path | None) -> Path:

@@ -302,6 +302,18 @@ def test_compare_of_run_folders_counts_the_failed_job_under_its_choice(tmp_path:
     assert (sweep / "compare" / "hand.png").stat().st_size > 10_000
 
 
+def test_a_scenario_name_with_dots_keeps_them_in_every_file(tmp_path: Path) -> None:
+    job = tmp_path / "sweep" / "a"
+    hydra_files(job, "paper", config="scenario: {name: hand.v2}\n")
+    (job / "failed.json").write_text(json.dumps({"error": "ValueError: boom"}))
+    _, written = compare([tmp_path / "sweep"])
+    out = tmp_path / "sweep" / "compare"
+    assert written == {"hand.v2": out / "hand.v2.md"}
+    assert sorted(p.name for p in out.iterdir()) == [
+        f"hand.v2.{kind}" for kind in ("csv", "md", "parquet", "png")
+    ]
+
+
 def test_a_bad_hydra_yaml_gives_no_choices(tmp_path: Path) -> None:
     (tmp_path / ".hydra").mkdir()
     (tmp_path / ".hydra" / "hydra.yaml").write_text("hydra: [unclosed")
