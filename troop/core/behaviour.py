@@ -5,9 +5,9 @@ consecutive pairs."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from troop.config.schema import PerturbationConfig, PerturbationSide
+from troop.core.proximity import Proximity
 
 
 def draw_perturbation(
@@ -26,24 +26,24 @@ def draw_perturbation(
 
 
 def safe_distance_shift(
-    positions: np.ndarray, movable: np.ndarray, safe_distance: float
+    positions: np.ndarray,
+    movable: np.ndarray,
+    safe_distance: float,
+    world: np.ndarray | None = None,
 ) -> np.ndarray:
     """Shift apart every pair closer than `safe_distance` (Step 10), all pairs at once.
 
-    Positions (m, D), movable (m,). A pair moves along the axis of its largest separation by the
-    amount that makes the pair exactly `safe_distance` apart, s = sqrt(safe^2 - minor^2) - major
-    (minor: the separation across that axis); each movable vehicle takes half of s (all of it
-    when the other one cannot move). Coincident vehicles separate along x, the higher index
-    toward +x.
+    Positions (m, D), movable (m,), world (m,) labels: pairs of one world only (None: one world).
+    A pair moves along the axis of its largest separation by the amount that makes the pair
+    exactly `safe_distance` apart, s = sqrt(safe^2 - minor^2) - major (minor: the separation
+    across that axis); each movable vehicle takes half of s (all of it when the other one cannot
+    move). Coincident vehicles separate along x, the higher index toward +x.
     """
     if safe_distance <= 0.0 or len(positions) < 2:
         return positions
-    pairs = cKDTree(positions, balanced_tree=False).query_pairs(
-        safe_distance, output_type="ndarray"
-    )
+    pairs = Proximity(positions, world).pairs(safe_distance)
     if len(pairs) == 0:
         return positions
-    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
     i, j = pairs[:, 0], pairs[:, 1]
     diff = positions[j] - positions[i]  # (K, D) from i to j
     axis = np.argmax(np.abs(diff), axis=1)  # ties go to the lowest axis (x)

@@ -11,13 +11,13 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from troop.config.schema import ClampAt, Config
 from troop.core.behaviour import draw_perturbation
 from troop.core.escape import with_escape
 from troop.core.geometry import unit_vectors
 from troop.core.planners.base import Plan, Planner
+from troop.core.proximity import Proximity
 from troop.core.scenario import Scenario
 from troop.core.seeding import stream
 from troop.core.sensing import FullKnowledge, Sensor, make_sensor
@@ -86,10 +86,7 @@ def clamp_at(scenario: Scenario, planner: Planner) -> ClampAt:
 
 def min_separation(positions: np.ndarray) -> float:
     """Smallest distance between two vehicles (inf for a single vehicle)."""
-    if len(positions) < 2:
-        return float("inf")
-    distances, _ = cKDTree(positions).query(positions, k=2)
-    return float(np.asarray(distances)[:, 1].min())  # asarray: no copy, types the array
+    return float(Proximity(positions).smallest()[0])
 
 
 def simulate(
@@ -111,11 +108,16 @@ def simulate(
         obstacles = world.obstacles_at(k)
         perception = sensor.observe(k, state.positions, obstacles)
         started = time.perf_counter()
+        proximity = Proximity(state.positions)  # one tree for the planner and the separation
         plan = planner.plan(
-            state.positions, state.predicted, scenario.targets, state.arrived, perception
+            state.positions,
+            state.predicted,
+            scenario.targets,
+            state.arrived,
+            replace(perception, proximity=proximity),
         )
         seconds = time.perf_counter() - started
-        separation = min_separation(state.positions)
+        separation = float(proximity.smallest()[0])
         yield StepRecord(k, state, plan.costs, separation, seconds, obstacles, perception)
         state = advance(state, plan, scenario, planner, perturbation_rng)
         state = mark_arrivals(state, scenario, k + 1)

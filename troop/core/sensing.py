@@ -29,6 +29,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from troop.config.schema import SensingConfig, SensingMemory
+from troop.core.proximity import Proximity
 from troop.core.world import Obstacles
 
 INDEX_FROM = 64  # obstacles: from this many on, (vehicle, obstacle) pairs come from KD-trees
@@ -79,6 +80,8 @@ class Perception:
     in_range: np.ndarray | None  # (m, n) bool M_l of eq. (13) (all True without a range);
     # None with full knowledge
     neighbour_range: float | None  # another vehicle is seen within this distance (None: all)
+    proximity: Proximity | None = None  # the pair searches over the poses (None: the planner's
+    # own, one world)
 
 
 class Sensor(Protocol):

@@ -12,7 +12,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from troop.config.schema import (
     ContourPlannerConfig,
@@ -23,6 +22,7 @@ from troop.config.schema import (
 from troop.core.geometry import unit_vectors
 from troop.core.peaks import peaks_on_contour
 from troop.core.planners.base import Contour, CostTerms, Plan, TroopRules
+from troop.core.proximity import Proximity
 from troop.core.sensing import KnownObstacles, Perception
 from troop.core.world import Obstacles, obstacle_map
 
@@ -81,19 +81,23 @@ def obstacle_cost(
 
 
 def neighbour_pairs(
-    positions: np.ndarray, predicted: np.ndarray, reach: float, seen: float | None = None
+    positions: np.ndarray,
+    predicted: np.ndarray,
+    reach: float,
+    seen: float | None = None,
+    proximity: Proximity | None = None,
 ) -> np.ndarray:
-    """(K, 2) pairs (i, j), i != j, with ||p_i - q_j|| < reach, sorted by i then j (KD-tree);
-    with `seen`, only those with ||p_i - p_j|| <= seen (i sees j now).
+    """(K, 2) pairs (i, j), i != j, with ||p_i - q_j|| < reach, sorted by i then j; with `seen`,
+    only those with ||p_i - p_j|| <= seen (i sees j now); never across worlds (`proximity`, over
+    these positions; None: one world).
 
-    Candidates come from one tree over the current positions, widened by the largest step
-    ||q_j - p_j||, then filtered exactly.
+    Candidates are the pairs within reach plus the largest step ||q_j - p_j|| now, then filtered
+    exactly.
     """
+    proximity = Proximity(positions) if proximity is None else proximity
     widest = np.sqrt(np.max(np.einsum("ij,ij->i", predicted - positions, predicted - positions)))
-    pairs = cKDTree(positions, balanced_tree=False).query_pairs(
-        reach + widest, output_type="ndarray"
-    )
-    ij = np.concatenate([pairs, pairs[:, ::-1]]).astype(np.intp)
+    pairs = proximity.pairs(reach + widest)
+    ij = np.concatenate([pairs, pairs[:, ::-1]])
     d = positions[ij[:, 0]] - predicted[ij[:, 1]]
     near = np.einsum("kj,kj->k", d, d) < reach**2
     if seen is not None:
@@ -112,9 +116,11 @@ def neighbour_cost(
     cutoff: float,
     weight: float = 1.0,
     seen: float | None = None,
+    proximity: Proximity | None = None,
 ) -> np.ndarray:
     """(m, N) weight times the sum over other vehicles j of exp(-||x_im - q_j||^2 / width^2)
-    (with `seen`, over those within that distance of vehicle i: `sensing.neighbour_range`).
+    (with `seen`, over those within that distance of vehicle i: `sensing.neighbour_range`; never
+    across worlds: `proximity`).
 
     Peaks whose centre is farther than radius + cutoff * width from p_i are left out; each one
     left out is below exp(-cutoff^2) at every contour point. Evaluated in float32 (the log keeps
@@ -123,7 +129,7 @@ def neighbour_cost(
     """
     if weight == 0.0:
         return np.zeros((len(positions), len(directions)))
-    pairs = neighbour_pairs(positions, predicted, radius + cutoff * width, seen)
+    pairs = neighbour_pairs(positions, predicted, radius + cutoff * width, seen, proximity)
     ones = np.ones(len(pairs))
     return peaks_on_contour(
         positions,
@@ -180,6 +186,7 @@ def contour_costs(
         planner.neighbour_cutoff,
         planner.w_neighbour,
         perception.neighbour_range,
+        perception.proximity,
     )
     composite = goal + obstacle
     composite += neighbour

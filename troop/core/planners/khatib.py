@@ -100,7 +100,9 @@ def neighbour_term(
     if config.eta_neighbour == 0.0 or m < 2:
         return np.zeros((m, 3))
     reach = config.vehicle_clearance + config.rho_0_neighbour
-    pairs = neighbour_pairs(positions, predicted, reach, perception.neighbour_range)
+    pairs = neighbour_pairs(
+        positions, predicted, reach, perception.neighbour_range, perception.proximity
+    )
     i, j = pairs[:, 0], pairs[:, 1]
     values = firas(
         positions[i] - predicted[j],

@@ -1,0 +1,111 @@
+"""troop.core.proximity: the shared pair searches give what each user's own KD-tree gave (the
+pairs, the smallest separation, the neighbour pairs, the safe-distance shift) bit for bit, and
+with world labels every world gets what it gets alone (hypothesis over random troops with
+coincident vehicles and vehicles exactly a radius apart, as near as rounding allows)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial import cKDTree
+
+from troop.core.behaviour import safe_distance_shift
+from troop.core.planners.contour import neighbour_pairs
+from troop.core.proximity import Proximity
+
+PROFILE = settings(max_examples=60, deadline=None, derandomize=True, database=None)
+RADII = [0.05, 0.8, 3.0]
+
+Troop = tuple[np.ndarray, np.ndarray, np.ndarray, float]
+
+
+@st.composite
+def troops(draw: st.DrawFn) -> Troop:
+    """Flattened worlds: (m, 2) positions, (m, 2) predicted, (m,) world labels (world w holds a
+    contiguous block of vehicles, as a batch lays them out), and a radius."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    sizes = draw(st.lists(st.integers(1, 25), min_size=1, max_size=4))
+    half = draw(st.sampled_from([1.0, 6.0, 30.0]))
+    radius = draw(st.sampled_from(RADII))
+    m = sum(sizes)
+    positions = rng.uniform(-half, half, (m, 2))
+    twins = rng.random(m) < 0.1  # on top of vehicle 0 of the batch, or `radius` from it
+    positions[twins] = positions[0]
+    rim = rng.random(m) < 0.2
+    angle = rng.uniform(0, 2 * np.pi, m)
+    positions[rim] = positions[0] + radius * np.column_stack([np.cos(angle), np.sin(angle)])[rim]
+    predicted = positions + rng.normal(0.0, 0.2, (m, 2))
+    return positions, predicted, np.repeat(np.arange(len(sizes)), sizes), radius
+
+
+def blocks(world: np.ndarray) -> list[np.ndarray]:
+    """The vehicles of each world, in order."""
+    return [np.flatnonzero(world == w) for w in range(world.max() + 1)]
+
+
+def alone(world: np.ndarray, results: list[np.ndarray]) -> np.ndarray:
+    """Each world's pairs (indices within the world) as indices into the batch, stacked."""
+    return np.concatenate(
+        [r.reshape(-1, 2) + v[0] for r, v in zip(results, blocks(world), strict=True)]
+    )
+
+
+def tree_pairs(positions: np.ndarray, radius: float) -> np.ndarray:
+    """The pairs as the safe-distance shift found them before (its own tree)."""
+    pairs = cKDTree(positions, balanced_tree=False).query_pairs(radius, output_type="ndarray")
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def tree_smallest(positions: np.ndarray) -> float:
+    """The smallest separation as troop.core.loop found it before (its own tree)."""
+    if len(positions) < 2:
+        return float("inf")
+    distances, _ = cKDTree(positions).query(positions, k=2)
+    return float(np.asarray(distances)[:, 1].min())
+
+
+@PROFILE
+@given(troops())
+def test_pairs_and_smallest_match_a_tree_of_their_own(troop: Troop) -> None:
+    positions, _, _, radius = troop
+    proximity = Proximity(positions)
+    assert np.array_equal(proximity.pairs(radius), tree_pairs(positions, radius))
+    assert proximity.smallest().tolist() == [tree_smallest(positions)]
+
+
+@PROFILE
+@given(troops())
+def test_every_world_gets_what_it_gets_alone(troop: Troop) -> None:
+    positions, _, world, radius = troop
+    proximity = Proximity(positions, world)
+    each = blocks(world)
+    expected = alone(world, [tree_pairs(positions[v], radius) for v in each])
+    assert np.array_equal(proximity.pairs(radius), expected)
+    assert proximity.smallest().tolist() == [tree_smallest(positions[v]) for v in each]
+
+
+@PROFILE
+@given(troops(), st.sampled_from([None, 1.5]))
+def test_neighbour_pairs_per_world_as_alone(troop: Troop, seen: float | None) -> None:
+    positions, predicted, world, radius = troop
+    got = neighbour_pairs(positions, predicted, radius, seen, Proximity(positions, world))
+    each = [neighbour_pairs(positions[v], predicted[v], radius, seen) for v in blocks(world)]
+    assert np.array_equal(got, alone(world, each))
+
+
+@PROFILE
+@given(troops())
+def test_safe_distance_shift_per_world_as_alone(troop: Troop) -> None:
+    positions, _, world, radius = troop
+    movable = np.arange(len(positions)) % 3 != 0
+    got = safe_distance_shift(positions, movable, radius, world)
+    each = [safe_distance_shift(positions[v], movable[v], radius) for v in blocks(world)]
+    assert np.array_equal(got, np.concatenate(each))
+
+
+def test_a_world_of_one_vehicle_has_no_separation_and_no_pairs() -> None:
+    positions = np.array([[0.0, 0.0], [0.0, 0.0], [3.0, 4.0], [0.0, 0.0]])
+    proximity = Proximity(positions, np.array([0, 1, 1, 2]))
+    assert proximity.smallest().tolist() == [np.inf, 5.0, np.inf]
+    assert proximity.pairs(10.0).tolist() == [[1, 2]]
