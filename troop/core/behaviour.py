@@ -29,11 +29,12 @@ def safe_distance_shift(
     positions: np.ndarray,
     movable: np.ndarray,
     safe_distance: float,
-    world: np.ndarray | None = None,
+    proximity: Proximity | None = None,
 ) -> np.ndarray:
     """Shift apart every pair closer than `safe_distance` (Step 10), all pairs at once.
 
-    Positions (m, D), movable (m,), world (m,) labels: pairs of one world only (None: one world).
+    Positions (m, D), movable (m,); pairs of one world only, from `proximity` over these
+    positions (None: a Proximity of their own, one world).
     A pair moves along the axis of its largest separation by the amount that makes the pair
     exactly `safe_distance` apart, s = sqrt(safe^2 - minor^2) - major (minor: the separation
     across that axis); each movable vehicle takes half of s (all of it when the other one cannot
@@ -41,7 +42,8 @@ def safe_distance_shift(
     """
     if safe_distance <= 0.0 or len(positions) < 2:
         return positions
-    pairs = Proximity(positions, world).pairs(safe_distance)
+    proximity = Proximity(positions) if proximity is None else proximity
+    pairs = proximity.pairs(safe_distance)
     if len(pairs) == 0:
         return positions
     i, j = pairs[:, 0], pairs[:, 1]

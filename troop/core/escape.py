@@ -27,6 +27,7 @@ import numpy as np
 from troop.config.schema import ClampAt, EscapeConfig, EscapeStrategy, PerturbationConfig
 from troop.core.geometry import unit_vectors
 from troop.core.planners.base import Contour, Plan, Planner
+from troop.core.proximity import Proximity
 from troop.core.scenario import Scenario
 from troop.core.sensing import KnownObstacles, Perception
 from troop.core.world import Obstacles
@@ -183,9 +184,13 @@ class Escape:
         return self.inner.clamp_at
 
     def keep_apart(
-        self, positions: np.ndarray, movable: np.ndarray, safe_distance: float
+        self,
+        positions: np.ndarray,
+        movable: np.ndarray,
+        safe_distance: float,
+        proximity: Proximity,
     ) -> np.ndarray:
-        return self.inner.keep_apart(positions, movable, safe_distance)
+        return self.inner.keep_apart(positions, movable, safe_distance, proximity)
 
     def plan(
         self,

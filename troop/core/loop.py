@@ -56,9 +56,11 @@ def advance(
     scenario: Scenario,
     planner: Planner,
     perturbation_rng: np.random.Generator,
+    proximity: Proximity | None = None,
 ) -> TroopState:
     """Move every vehicle that has not arrived one step along its planned heading (eq. 14),
-    lambda_i times the plan's speed; perturb it; keep the planner's safe-distance rule."""
+    lambda_i times the plan's speed; perturb it; keep the planner's safe-distance rule (its pair
+    searches start from `proximity`, the pose's; None: one world's of its own)."""
     moving = ~state.arrived
     angles = plan.headings
     lengths = scenario.steps if plan.speeds is None else scenario.steps * plan.speeds
@@ -68,7 +70,10 @@ def advance(
     if perturbation.enabled:
         step += extra[:, None] * unit_vectors(angles + offsets)
     positions = state.positions + np.where(moving[:, None], step, 0.0)
-    positions = planner.keep_apart(positions, moving, scenario.safe_distance)
+    proximity = Proximity(state.positions) if proximity is None else proximity
+    positions = planner.keep_apart(
+        positions, moving, scenario.safe_distance, proximity.moved(positions)
+    )
     if clamp_at(scenario, planner) is ClampAt.end:
         positions = scenario.world.workspace.clamp(positions)
     return replace(
@@ -119,7 +124,7 @@ def simulate(
         seconds = time.perf_counter() - started
         separation = float(proximity.smallest()[0])
         yield StepRecord(k, state, plan.costs, separation, seconds, obstacles, perception)
-        state = advance(state, plan, scenario, planner, perturbation_rng)
+        state = advance(state, plan, scenario, planner, perturbation_rng, proximity)
         state = mark_arrivals(state, scenario, k + 1)
         k += 1
     obstacles = world.obstacles_at(k)

@@ -1,5 +1,11 @@
 """Pair searches over the vehicles of one pose: the neighbour term, the safe-distance shift and
-the smallest separation all ask one `Proximity` (one KD-tree over the positions).
+the smallest separation all ask one `Proximity`, which searches one KD-tree once.
+
+The widest search of a pose is kept: a narrower one filters its pairs, the smallest separation
+is the nearest of them, and the same vehicles after a step (`moved`) filter them too while no
+vehicle has moved far enough to bring in a pair the search left out. Every filter is the exact
+test d^2 <= radius^2 with d^2 summed as the tree sums it, so the pairs and distances are those
+a tree of their own gives.
 
 With world labels (batched worlds: vehicle v belongs to world[v]), vehicles of different worlds
 are never paired: the tree holds one more coordinate, world * APART, whose zero difference
@@ -13,36 +19,104 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 APART = 1e12  # the world coordinate's unit: beyond any radius or workspace (exact up to 3e7 worlds)
+MARGIN = 1e-6  # widens the reach of a moved pose's search against rounding
 
 
 class Proximity:
     """Pairs of nearby vehicles at one pose, never across worlds (world=None: one world)."""
 
-    def __init__(self, positions: np.ndarray, world: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        positions: np.ndarray,
+        world: np.ndarray | None = None,
+        origin: Proximity | None = None,
+    ) -> None:
         self.positions = positions
         self.world = world
-        points = positions if world is None else np.column_stack([positions, world * APART])
-        self.tree = cKDTree(points, balanced_tree=False)
+        self.origin = origin  # a pose these vehicles moved from, whose search may cover this one
+        self.radius = -np.inf  # the widest search so far, whose pairs `found` holds
+        self.found = np.empty((0, 2), dtype=np.intp)  # (K, 2) i < j, sorted by i then j
+        self.squared = np.empty(0)  # (K,) their squared distances
 
     @property
     def n_worlds(self) -> int:
         """W: 1 without world labels, else the largest label plus one."""
         return 1 if self.world is None else int(self.world.max(initial=-1)) + 1
 
-    def pairs(self, radius: float) -> np.ndarray:
+    def moved(self, positions: np.ndarray) -> Proximity:
+        """The same vehicles (and worlds) at new (m, D) positions: their searches filter this
+        pose's pairs when those cover them (no new tree)."""
+        return Proximity(positions, self.world, self)
+
+    def pairs(self, radius: float, both: bool = False) -> np.ndarray:
         """(K, 2) pairs (i, j), i < j, of one world with ||p_i - p_j|| <= radius, sorted by i
-        then j."""
-        pairs = self.tree.query_pairs(radius, output_type="ndarray").astype(np.intp)
-        return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+        then j; both: each pair also as (j, i), all sorted by i then j."""
+        if radius > self.radius:
+            self.search(radius)
+        kept = self.squared <= radius * radius
+        pairs = self.found[kept] if not kept.all() else self.found
+        if not both:
+            return pairs
+        m = len(self.positions)
+        i, j = pairs[:, 0], pairs[:, 1]
+        keys = np.sort(np.concatenate([i * m + j, j * m + i]))
+        return np.column_stack(np.divmod(keys, m))
 
     def smallest(self) -> np.ndarray:
         """(W,) the smallest distance between two vehicles of each world (inf: fewer than two)."""
-        if len(self.positions) < 2:
-            return np.full(self.n_worlds, np.inf)
-        distances, _ = self.tree.query(self.tree.data, k=2)
-        nearest = np.asarray(distances)[:, 1]  # asarray: no copy, types the array
-        if self.world is None:
-            return nearest.min(keepdims=True)
-        smallest = np.full(self.n_worlds, np.inf)
-        np.minimum.at(smallest, self.world, np.where(nearest < APART, nearest, np.inf))
+        owner = None if self.world is None else self.world[self.found[:, 0]]
+        smallest = np.sqrt(self.per_world(self.squared, owner))
+        lonely = np.isinf(smallest)  # no pair within the search: ask a tree
+        if lonely.any() and len(self.positions) > 1:
+            smallest[lonely] = self.nearest_in(lonely)
         return smallest
+
+    def per_world(self, values: np.ndarray, owner: np.ndarray | None) -> np.ndarray:
+        """(W,) the smallest of the (K,) values in each world, by owner (inf: none)."""
+        if owner is None:
+            return np.array([np.min(values, initial=np.inf)])
+        result = np.full(self.n_worlds, np.inf)
+        np.minimum.at(result, owner, values)
+        return result
+
+    def search(self, radius: float) -> None:
+        """Find the pairs within `radius`: in the origin's pairs if they cover them, else in a
+        tree of these positions."""
+        cover = self.covering(radius)
+        if cover is None:
+            points = self.points()
+            found = cKDTree(points, balanced_tree=False).query_pairs(radius, output_type="ndarray")
+            found = found[np.lexsort((found[:, 1], found[:, 0]))].astype(np.intp)
+        else:
+            found = cover
+        gap = self.positions[found[:, 1]] - self.positions[found[:, 0]]
+        squared = np.einsum("kd,kd->k", gap, gap)  # as the tree sums it: x^2 + y^2 (+ 0^2)
+        kept = squared <= radius * radius
+        self.found, self.squared, self.radius = found[kept], squared[kept], radius
+
+    def covering(self, radius: float) -> np.ndarray | None:
+        """The origin's pairs when they hold every pair within `radius` here: a pair closer
+        than radius now was closer than radius + 2 max ||moved|| there (None: they do not)."""
+        if self.origin is None:
+            return None
+        moved = self.positions - self.origin.positions
+        reach = radius + 2.0 * np.sqrt(np.max(np.einsum("kd,kd->k", moved, moved), initial=0.0))
+        reach += MARGIN * (1.0 + reach)
+        if reach > self.origin.radius:
+            return None
+        return self.origin.found
+
+    def points(self) -> np.ndarray:
+        """(m, D) positions, or (m, D + 1) with the world coordinate."""
+        if self.world is None:
+            return self.positions
+        return np.column_stack([self.positions, self.world * APART])
+
+    def nearest_in(self, worlds: np.ndarray) -> np.ndarray:
+        """(w,) smallest distance within each of the worlds flagged in (W,) `worlds`."""
+        points = self.points()
+        chosen = np.ones(len(points), dtype=bool) if self.world is None else worlds[self.world]
+        distances, _ = cKDTree(points, balanced_tree=False).query(points[chosen], k=2)
+        nearest = np.asarray(distances)[:, 1]  # asarray: no copy, types the array
+        owner = None if self.world is None else self.world[chosen]
+        return self.per_world(np.where(nearest < APART, nearest, np.inf), owner)[worlds]

@@ -99,9 +99,27 @@ def test_neighbour_pairs_per_world_as_alone(troop: Troop, seen: float | None) ->
 def test_safe_distance_shift_per_world_as_alone(troop: Troop) -> None:
     positions, _, world, radius = troop
     movable = np.arange(len(positions)) % 3 != 0
-    got = safe_distance_shift(positions, movable, radius, world)
+    got = safe_distance_shift(positions, movable, radius, Proximity(positions, world))
     each = [safe_distance_shift(positions[v], movable[v], radius) for v in blocks(world)]
     assert np.array_equal(got, np.concatenate(each))
+
+
+@PROFILE
+@given(troops(), st.sampled_from([0.0, 0.01, 0.3, 2.0]), st.sampled_from([1.0, 1.5, 4.0]))
+def test_moved_vehicles_get_the_pairs_of_a_tree_of_their_own(
+    troop: Troop, step: float, wider: float
+) -> None:
+    """After every vehicle moves up to `step`: from the first pose's pairs when they cover the
+    new search (a search `wider` times as far there), else from a new tree."""
+    positions, predicted, world, radius = troop
+    moved = positions + step * (predicted - positions)
+    first = Proximity(positions, world)
+    first.pairs(wider * radius)
+    after = first.moved(moved)
+    each = blocks(world)
+    expected = alone(world, [tree_pairs(moved[v], radius) for v in each])
+    assert np.array_equal(after.pairs(radius), expected)
+    assert after.smallest().tolist() == [tree_smallest(moved[v]) for v in each]
 
 
 def test_a_world_of_one_vehicle_has_no_separation_and_no_pairs() -> None:

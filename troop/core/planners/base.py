@@ -16,6 +16,7 @@ import numpy as np
 
 from troop.config.schema import ClampAt, PerturbationConfig
 from troop.core.behaviour import safe_distance_shift
+from troop.core.proximity import Proximity
 from troop.core.sensing import Perception
 from troop.core.world import Obstacles
 
@@ -91,10 +92,15 @@ class Planner(Protocol):
         ...
 
     def keep_apart(
-        self, positions: np.ndarray, movable: np.ndarray, safe_distance: float
+        self,
+        positions: np.ndarray,
+        movable: np.ndarray,
+        safe_distance: float,
+        proximity: Proximity,
     ) -> np.ndarray:
         """The reactive safe-distance rule (Step 10) the loop applies after motion and
-        perturbation: positions (m, D), movable (m,) -> (m, D)."""
+        perturbation: positions (m, D), movable (m,), the pair searches over those positions
+        (`Proximity.moved` from the pose before) -> (m, D)."""
         ...
 
     def plan(
@@ -127,6 +133,10 @@ class TroopRules:
     clamp_at: ClampAt | None = None
 
     def keep_apart(
-        self, positions: np.ndarray, movable: np.ndarray, safe_distance: float
+        self,
+        positions: np.ndarray,
+        movable: np.ndarray,
+        safe_distance: float,
+        proximity: Proximity,
     ) -> np.ndarray:
-        return safe_distance_shift(positions, movable, safe_distance)
+        return safe_distance_shift(positions, movable, safe_distance, proximity)

@@ -96,15 +96,13 @@ def neighbour_pairs(
     """
     proximity = Proximity(positions) if proximity is None else proximity
     widest = np.sqrt(np.max(np.einsum("ij,ij->i", predicted - positions, predicted - positions)))
-    pairs = proximity.pairs(reach + widest)
-    ij = np.concatenate([pairs, pairs[:, ::-1]])
+    ij = proximity.pairs(reach + widest, both=True)
     d = positions[ij[:, 0]] - predicted[ij[:, 1]]
     near = np.einsum("kj,kj->k", d, d) < reach**2
     if seen is not None:
         apart = positions[ij[:, 0]] - positions[ij[:, 1]]
         near &= np.einsum("kj,kj->k", apart, apart) <= seen**2
-    ij = ij[near]
-    return ij[np.argsort(ij[:, 0] * len(positions) + ij[:, 1])]
+    return ij[near]
 
 
 def neighbour_cost(

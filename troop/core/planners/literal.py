@@ -32,6 +32,7 @@ from troop.core.planners.contour import (
     goal_and_obstacle_costs,
     scoring_metadata,
 )
+from troop.core.proximity import Proximity
 from troop.core.sensing import Perception
 from troop.core.world import Obstacles, obstacle_map
 
@@ -72,7 +73,11 @@ class LiteralPlanner:
         return Plan(self.contour.angles[costs.chosen], costs)
 
     def keep_apart(
-        self, positions: np.ndarray, movable: np.ndarray, safe_distance: float
+        self,
+        positions: np.ndarray,
+        movable: np.ndarray,
+        safe_distance: float,
+        proximity: Proximity,
     ) -> np.ndarray:
         return consecutive_pair_shift(positions, movable, safe_distance, self.config.shift)
 
