@@ -12,6 +12,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 
 from troop.config.schema import ObstacleCombine
+from troop.core.geometry import squared_norms
 
 EXPONENT_FLOOR = -700.0  # exp(-700) ~ 1e-304: keeps exp out of float64's slow underflow path
 BLOCK_VALUES = 1 << 17  # (rows x N) values per block (1 MiB of float64): it stays in L2
@@ -34,42 +35,64 @@ def peaks_on_contour(
     owner (K,) sorted ascending, peaks (K, D) x_s, widths (K,) v, weights (K,) c > 0. A vehicle's
     peaks are summed (eq. 12) or the largest is taken (Passino); a vehicle with none scores 0.
     The exponent is affine in u: ln c - (||d||^2 + r^2)/v^2 - (2 r / v^2) d.u with d = p - x_s.
-    Rows are processed in cache-sized blocks that never split a vehicle's peaks. With
+    Exponents and exponentials are computed in cache-sized blocks that never split a vehicle's
+    peaks; the sum is one sparse pass adding each vehicle's peaks in order. With
     dtype=float32 the per-point work runs in single precision (exponents come from float64
     slopes and offsets; each peak's relative error stays below (|z| + 1) * 2^-23).
     """
-    cost = np.zeros((len(centres), len(directions)))
+    m, n = len(centres), len(directions)
     if len(owner) == 0:
-        return cost
+        return np.zeros((m, n))
     dims = centres.shape[1]
-    d = centres[owner] - peaks
+    d = np.take(centres, owner, axis=0) - peaks  # take: a gather of rows, faster than [owner]
+    squared = squared_norms(d)
     inv_v2 = 1.0 / widths**2
+    slope = -2.0 * radius * inv_v2
     affine = np.empty((len(owner), dims + 1))  # z = [slopes..., offset] @ [u; 1]
-    affine[:, :dims] = d * (-2.0 * radius * inv_v2)[:, None]
-    affine[:, dims] = np.log(weights) - (np.einsum("kj,kj->k", d, d) + radius**2) * inv_v2
-    lowest = affine[:, dims] - np.hypot.reduce(affine[:, :dims], axis=1)
-    floor = bool(np.any(lowest < EXPONENT_FLOOR))
-    basis: np.ndarray = np.vstack([directions.T, np.ones(len(directions))]).astype(dtype)
-    affine = affine.astype(dtype)
+    for column in range(dims):  # column by column: faster than one broadcast into a view
+        np.multiply(d[:, column], slope, out=affine[:, column])
+    affine[:, dims] = np.log(weights) - (squared + radius**2) * inv_v2
+    lowest = affine[:, dims] - 2.0 * radius * np.sqrt(squared) * inv_v2  # offset - |slope|
+    floor = EXPONENT_FLOOR if np.any(lowest < EXPONENT_FLOOR) else None
+    basis: np.ndarray = np.vstack([directions.T, np.ones(n)]).astype(dtype, copy=False)
+    affine = affine.astype(dtype, copy=False)
     starts = np.flatnonzero(np.diff(owner, prepend=-1))  # first peak of each owner
-    rows = owner[starts]
-    block = max(1, BLOCK_VALUES // len(directions))
+    block = max(1, BLOCK_VALUES // n)
     bounds = np.append(starts, len(owner))  # block edges: the first group start at or after each
     cuts = np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
-    buffer = np.empty((np.diff(cuts).max(), len(directions)), dtype=dtype)
-    for lo, hi in itertools.pairwise(cuts):
+    if combine is ObstacleCombine.max:
+        return largest_peaks(affine, basis, floor, owner, starts, cuts, m)
+    k = len(owner)
+    exponentials: np.ndarray = np.empty((k, n), dtype=dtype)
+    for lo, hi in itertools.pairwise(cuts):  # each block's exponents stay in cache for exp
+        z = np.matmul(affine[lo:hi], basis, out=exponentials[lo:hi])
+        if floor is not None:
+            np.maximum(z, floor, out=z)
+        np.exp(z, out=z)
+    first = np.searchsorted(owner, np.arange(m + 1))  # row i's peaks: first[i] to first[i + 1]
+    members: csr_matrix = csr_matrix((np.ones(k, dtype), np.arange(k), first), shape=(m, k))
+    return np.asarray(members @ exponentials, dtype=np.float64)  # each row summed in order
+
+
+def largest_peaks(
+    affine: np.ndarray,
+    basis: np.ndarray,
+    floor: float | None,
+    owner: np.ndarray,
+    starts: np.ndarray,
+    cuts: np.ndarray,
+    m: int,
+) -> np.ndarray:
+    """(m, N) each vehicle's largest peak (Passino), block by block (`cuts`)."""
+    cost = np.zeros((m, basis.shape[1]))
+    rows = owner[starts]
+    groups = np.searchsorted(starts, cuts)  # the owners of block b: groups[b] to groups[b + 1]
+    buffer = np.empty((np.diff(cuts).max(), basis.shape[1]), dtype=basis.dtype)
+    for (lo, hi), (first, last) in zip(
+        itertools.pairwise(cuts), itertools.pairwise(groups), strict=True
+    ):
         z = np.matmul(affine[lo:hi], basis, out=buffer[: hi - lo])
-        if floor:
-            np.maximum(z, EXPONENT_FLOOR, out=z)
-        first, last = np.searchsorted(starts, [lo, hi])
-        local = starts[first:last] - lo
-        if combine is ObstacleCombine.max:
-            cost[rows[first:last]] = np.exp(np.maximum.reduceat(z, local, axis=0))
-        else:
-            np.exp(z, out=z)
-            members = csr_matrix(
-                (np.ones(hi - lo, dtype), np.arange(hi - lo), np.append(local, hi - lo)),
-                shape=(len(local), hi - lo),
-            )
-            cost[rows[first:last]] = members @ z
+        if floor is not None:
+            np.maximum(z, floor, out=z)
+        cost[rows[first:last]] = np.exp(np.maximum.reduceat(z, starts[first:last] - lo, axis=0))
     return cost

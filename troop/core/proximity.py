@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from troop.core.geometry import squared_norms
+
 APART = 1e12  # the world coordinate's unit: beyond any radius or workspace (exact up to 3e7 worlds)
 MARGIN = 1e-6  # widens the reach of a moved pose's search against rounding
 
@@ -54,13 +56,12 @@ class Proximity:
         if radius > self.radius:
             self.search(radius)
         kept = self.squared <= radius * radius
-        pairs = self.found[kept] if not kept.all() else self.found
+        pairs = np.compress(kept, self.found, axis=0)  # compress: faster than found[kept]
         if not both:
             return pairs
         m = len(self.positions)
         i, j = pairs[:, 0], pairs[:, 1]
-        keys = np.sort(np.concatenate([i * m + j, j * m + i]))
-        return np.column_stack(np.divmod(keys, m))
+        return column_pairs(np.sort(np.concatenate([i * m + j, j * m + i])), m)
 
     def smallest(self) -> np.ndarray:
         """(W,) the smallest distance between two vehicles of each world (inf: fewer than two)."""
@@ -84,15 +85,16 @@ class Proximity:
         tree of these positions."""
         cover = self.covering(radius)
         if cover is None:
-            points = self.points()
-            found = cKDTree(points, balanced_tree=False).query_pairs(radius, output_type="ndarray")
-            found = found[np.lexsort((found[:, 1], found[:, 0]))].astype(np.intp)
-        else:
-            found = cover
-        gap = self.positions[found[:, 1]] - self.positions[found[:, 0]]
-        squared = np.einsum("kd,kd->k", gap, gap)  # as the tree sums it: x^2 + y^2 (+ 0^2)
+            tree = cKDTree(self.points(), balanced_tree=False)
+            found = tree.query_pairs(radius, output_type="ndarray")  # i < j
+            m = len(self.positions)
+            cover = column_pairs(np.sort(found[:, 0] * m + found[:, 1]), m)
+        gap = np.take(self.positions, cover[:, 1], axis=0)  # take: faster than [cover[:, 1]]
+        gap -= np.take(self.positions, cover[:, 0], axis=0)
+        squared = squared_norms(gap)  # as the tree sums them (its world term adds 0)
         kept = squared <= radius * radius
-        self.found, self.squared, self.radius = found[kept], squared[kept], radius
+        self.found = np.compress(kept, cover, axis=0)
+        self.squared, self.radius = squared[kept], radius
 
     def covering(self, radius: float) -> np.ndarray | None:
         """The origin's pairs when they hold every pair within `radius` here: a pair closer
@@ -100,7 +102,7 @@ class Proximity:
         if self.origin is None:
             return None
         moved = self.positions - self.origin.positions
-        reach = radius + 2.0 * np.sqrt(np.max(np.einsum("kd,kd->k", moved, moved), initial=0.0))
+        reach = radius + 2.0 * np.sqrt(np.max(squared_norms(moved), initial=0.0))
         reach += MARGIN * (1.0 + reach)
         if reach > self.origin.radius:
             return None
@@ -120,3 +122,8 @@ class Proximity:
         nearest = np.asarray(distances)[:, 1]  # asarray: no copy, types the array
         owner = None if self.world is None else self.world[chosen]
         return self.per_world(np.where(nearest < APART, nearest, np.inf), owner)[worlds]
+
+
+def column_pairs(keys: np.ndarray, m: int) -> np.ndarray:
+    """(K,) keys i * m + j -> (K, 2) pairs (i, j)."""
+    return np.column_stack(np.divmod(keys, m)).astype(np.intp, copy=False)

@@ -9,6 +9,7 @@ sees (`troop.core.sensing`). Arrays: positions (m, 2), costs (m, N).
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from troop.config.schema import (
     ObstacleCombine,
     SampledPlannerConfig,
 )
-from troop.core.geometry import unit_vectors
+from troop.core.geometry import squared_norms, unit_vectors
 from troop.core.peaks import peaks_on_contour
 from troop.core.planners.base import Contour, CostTerms, Plan, TroopRules
 from troop.core.proximity import Proximity
@@ -30,6 +31,14 @@ from troop.core.world import Obstacles, obstacle_map
 def contour_angles(n_directions: int) -> np.ndarray:
     """(N,) theta_m = m 2 pi / N, m = 0..N-1 (Step 1)."""
     return np.arange(n_directions) * (2.0 * np.pi / n_directions)
+
+
+@cache
+def contour_directions(n_directions: int) -> np.ndarray:
+    """(N, 2) unit vectors u_m at the contour angles, read-only, computed once per N."""
+    directions = unit_vectors(contour_angles(n_directions))
+    directions.setflags(write=False)
+    return directions
 
 
 def goal_cost(
@@ -95,14 +104,14 @@ def neighbour_pairs(
     exactly.
     """
     proximity = Proximity(positions) if proximity is None else proximity
-    widest = np.sqrt(np.max(np.einsum("ij,ij->i", predicted - positions, predicted - positions)))
+    widest = np.sqrt(np.max(squared_norms(predicted - positions)))
     ij = proximity.pairs(reach + widest, both=True)
-    d = positions[ij[:, 0]] - predicted[ij[:, 1]]
-    near = np.einsum("kj,kj->k", d, d) < reach**2
+    mine = np.take(positions, ij[:, 0], axis=0)  # take: a gather of rows, faster than [ij]
+    near = squared_norms(mine - np.take(predicted, ij[:, 1], axis=0)) < reach**2
     if seen is not None:
-        apart = positions[ij[:, 0]] - positions[ij[:, 1]]
-        near &= np.einsum("kj,kj->k", apart, apart) <= seen**2
-    return ij[near]
+        mine -= np.take(positions, ij[:, 1], axis=0)
+        near &= squared_norms(mine) <= seen**2
+    return np.compress(near, ij, axis=0)  # compress: faster than ij[near]
 
 
 def neighbour_cost(
@@ -134,7 +143,7 @@ def neighbour_cost(
         directions,
         radius,
         pairs[:, 0],
-        predicted[pairs[:, 1]],
+        np.take(predicted, pairs[:, 1], axis=0),
         width * ones,
         weight * ones,
         ObstacleCombine.sum,
@@ -149,7 +158,7 @@ def goal_and_obstacle_costs(
     planner: SampledPlannerConfig,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(m, N) w2 g and w1 M_p on every vehicle's contour (Step 3), over what it knows."""
-    directions = unit_vectors(contour_angles(planner.n_directions))
+    directions = contour_directions(planner.n_directions)
     r = planner.contour_radius
     goal = goal_cost(positions, directions, r, targets, planner.goal_cost, planner.w_goal)
     obstacle = obstacle_cost(
@@ -173,7 +182,7 @@ def contour_costs(
 ) -> CostTerms:
     """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
     goal, obstacle = goal_and_obstacle_costs(positions, targets, perception, planner)
-    directions = unit_vectors(contour_angles(planner.n_directions))
+    directions = contour_directions(planner.n_directions)
     r = planner.contour_radius
     neighbour = neighbour_cost(
         positions,
