@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
+
+ONE_THREAD = 1 << 18  # OpenBLAS runs a gemm on one thread below M N K = 2^18 (its default)
 
 
 def unit_vectors(angles: np.ndarray) -> np.ndarray:
@@ -22,3 +26,17 @@ def squared_norms(d: np.ndarray) -> np.ndarray:
     for column in range(1, d.shape[1]):
         total += d[:, column] * d[:, column]
     return total
+
+
+def matmul_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """(M, K) @ (K, N) -> (M, N), in calls of at most ONE_THREAD / (K N) rows, each of at least
+    two rows unless M is one. OpenBLAS gives a row the same bits in any gemm of two rows or more
+    (a single row takes its gemv path), so the pieces change no bit; on one thread each, they
+    never wait for a second thread, which at these sizes costs more than it saves."""
+    out = np.empty((len(a), b.shape[1]), np.result_type(a, b)) if out is None else out
+    pieces = -(-len(a) * a.shape[1] * b.shape[1] // (ONE_THREAD - 1))  # ceil
+    pieces = max(1, min(pieces, len(a) // 2))
+    bounds = np.arange(pieces + 1) * len(a) // pieces
+    for lo, hi in itertools.pairwise(bounds.tolist()):
+        np.matmul(a[lo:hi], b, out=out[lo:hi])
+    return out

@@ -12,7 +12,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 
 from troop.config.schema import ObstacleCombine
-from troop.core.geometry import squared_norms
+from troop.core.geometry import matmul_rows, squared_norms
 
 EXPONENT_FLOOR = -700.0  # exp(-700) ~ 1e-304: keeps exp out of float64's slow underflow path
 BLOCK_VALUES = 1 << 17  # (rows x N) values per block (1 MiB of float64): it stays in L2
@@ -65,7 +65,7 @@ def peaks_on_contour(
     k = len(owner)
     exponentials: np.ndarray = np.empty((k, n), dtype=dtype)
     for lo, hi in itertools.pairwise(cuts):  # each block's exponents stay in cache for exp
-        z = np.matmul(affine[lo:hi], basis, out=exponentials[lo:hi])
+        z = matmul_rows(affine[lo:hi], basis, out=exponentials[lo:hi])
         if floor is not None:
             np.maximum(z, floor, out=z)
         np.exp(z, out=z)
@@ -91,7 +91,7 @@ def largest_peaks(
     for (lo, hi), (first, last) in zip(
         itertools.pairwise(cuts), itertools.pairwise(groups), strict=True
     ):
-        z = np.matmul(affine[lo:hi], basis, out=buffer[: hi - lo])
+        z = matmul_rows(affine[lo:hi], basis, out=buffer[: hi - lo])
         if floor is not None:
             np.maximum(z, floor, out=z)
         cost[rows[first:last]] = np.exp(np.maximum.reduceat(z, starts[first:last] - lo, axis=0))

@@ -20,7 +20,7 @@ from troop.config.schema import (
     ObstacleCombine,
     SampledPlannerConfig,
 )
-from troop.core.geometry import squared_norms, unit_vectors
+from troop.core.geometry import matmul_rows, squared_norms, unit_vectors
 from troop.core.peaks import peaks_on_contour
 from troop.core.planners.base import Contour, CostTerms, Plan, TroopRules
 from troop.core.proximity import Proximity
@@ -60,7 +60,7 @@ def goal_cost(
     affine[:, :dims] = 2.0 * radius * d
     affine[:, dims] = np.einsum("ij,ij->i", d, d) + radius**2
     affine *= weight if kind is GoalCost.squared else weight**2
-    cost = affine @ np.vstack([directions.T, np.ones(len(directions))])
+    cost = matmul_rows(affine, np.vstack([directions.T, np.ones(len(directions))]))
     np.maximum(cost, 0.0, out=cost)
     return cost if kind is GoalCost.squared else np.sqrt(cost, out=cost)
 
