@@ -14,6 +14,7 @@ goal_cost: distance
 w_neighbour: 1.0       # other vehicles as peaks at their predicted positions
 neighbour_width: 0.5
 neighbour_cutoff: 4.0  # widths; a dropped peak is below exp(-16) everywhere on the contour
+precision: float64     # float32: goal and obstacle terms and their sum in single precision (faster)
 perturbation:
   enabled: true
   fraction: 0.1        # deltaincr = 0.1 * incr * rand

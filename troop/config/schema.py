@@ -46,6 +46,11 @@ class GoalCost(Enum):
     squared = "squared"  # squared distance (Passino)
 
 
+class Precision(Enum):
+    float64 = "float64"  # the goal and obstacle terms and the sum in double precision (exact)
+    float32 = "float32"  # in single precision: faster, each entry within 2^-21 of float64's
+
+
 class PerturbationSide(Enum):
     one_sided = "one_sided"  # dl = f*lambda*U, dtheta = 2*pi*U (the paper's pseudo-code)
     symmetric = "symmetric"  # dl = f*lambda*(2U-1), dtheta = 2*pi*(2U-1) (Passino)
@@ -130,6 +135,8 @@ class ContourPlannerConfig(SampledPlannerConfig):
     neighbour_cutoff: float = field(metadata=rules(positive))  # peaks beyond this many widths
     # are dropped (< exp(-cutoff^2))
     perturbation: PerturbationConfig
+    precision: Precision  # of the goal and obstacle terms and the sum (the neighbour term is
+    # float32 either way); float32 changes trajectories in the last bits
 
 
 @dataclass
@@ -352,11 +359,14 @@ class Config:
 def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     """The resolved config as logged and digested: options added after the first logs are left
     out while they are off, so that a run that does not use them keeps its bytes (run.mcap,
-    digests, recording ids). Off: `sensing` at full knowledge, obstacles static, no escape."""
+    digests, recording ids). Off: `sensing` at full knowledge, obstacles static, no escape,
+    float64 precision."""
     logged = dict(resolved)
     planner = logged.get("planner")
-    if isinstance(planner, dict) and escape_off(planner.get("escape")):
-        logged["planner"] = {k: v for k, v in planner.items() if k != "escape"}
+    if isinstance(planner, dict):
+        off = {"escape"} if escape_off(planner.get("escape")) else set()
+        off |= {"precision"} if planner.get("precision") == Precision.float64.value else set()
+        logged["planner"] = {k: v for k, v in planner.items() if k not in off}
     sensing = logged.get("sensing")
     if isinstance(sensing, dict) and knows_everything(
         sensing.get("range"), sensing.get("neighbour_range"), sensing.get("position_noise")

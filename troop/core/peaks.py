@@ -37,12 +37,13 @@ def peaks_on_contour(
     The exponent is affine in u: ln c - (||d||^2 + r^2)/v^2 - (2 r / v^2) d.u with d = p - x_s.
     Exponents and exponentials are computed in cache-sized blocks that never split a vehicle's
     peaks; the sum is one sparse pass adding each vehicle's peaks in order. With
-    dtype=float32 the per-point work runs in single precision (exponents come from float64
-    slopes and offsets; each peak's relative error stays below (|z| + 1) * 2^-23).
+    dtype=float32 the per-point work runs in single precision: the exponent's coefficients
+    (z = a . [u; 1], from float64) are rounded to float32, and each peak's relative error stays
+    below (sum |a| + 1) 2^-22.
     """
     m, n = len(centres), len(directions)
     if len(owner) == 0:
-        return np.zeros((m, n))
+        return np.zeros((m, n), dtype)
     dims = centres.shape[1]
     d = np.take(centres, owner, axis=0) - peaks  # take: a gather of rows, faster than [owner]
     squared = squared_norms(d)
@@ -71,7 +72,7 @@ def peaks_on_contour(
         np.exp(z, out=z)
     first = np.searchsorted(owner, np.arange(m + 1))  # row i's peaks: first[i] to first[i + 1]
     members: csr_matrix = csr_matrix((np.ones(k, dtype), np.arange(k), first), shape=(m, k))
-    return np.asarray(members @ exponentials, dtype=np.float64)  # each row summed in order
+    return np.asarray(members @ exponentials)  # each row summed in order
 
 
 def largest_peaks(
@@ -84,7 +85,7 @@ def largest_peaks(
     m: int,
 ) -> np.ndarray:
     """(m, N) each vehicle's largest peak (Passino), block by block (`cuts`)."""
-    cost = np.zeros((m, basis.shape[1]))
+    cost = np.zeros((m, basis.shape[1]), basis.dtype)
     rows = owner[starts]
     groups = np.searchsorted(starts, cuts)  # the owners of block b: groups[b] to groups[b + 1]
     buffer = np.empty((np.diff(cuts).max(), basis.shape[1]), dtype=basis.dtype)

@@ -17,6 +17,7 @@ from troop.config.schema import (
     ObstacleCombine,
     PerturbationConfig,
     PerturbationSide,
+    Precision,
 )
 from troop.core.geometry import sample_contour, unit_vectors
 from troop.core.planners import make_planner
@@ -247,6 +248,7 @@ def planner(**overrides: Any) -> ContourPlannerConfig:
             enabled=False, fraction=0.1, side=PerturbationSide.one_sided
         ),
         "escape": compose_config().planner.escape,  # none
+        "precision": Precision.float64,
     }
     base.update(overrides)
     return ContourPlannerConfig(**base)

@@ -18,6 +18,7 @@ from troop.config.schema import (
     ContourPlannerConfig,
     GoalCost,
     ObstacleCombine,
+    Precision,
     SampledPlannerConfig,
 )
 from troop.core.geometry import matmul_rows, squared_norms, unit_vectors
@@ -48,11 +49,15 @@ def goal_cost(
     targets: np.ndarray,
     kind: GoalCost,
     weight: float = 1.0,
+    dtype: type = np.float64,
 ) -> np.ndarray:
     """(m, N) weight times the distance (paper) or squared distance (Passino) to the goal.
 
     ||p + r u - g||^2 = ||p - g||^2 + r^2 + 2 r (p - g).u; the weight is folded into the
-    coefficients (w^2 under the root for the distance), so there is no pass to apply it.
+    coefficients (w^2 under the root for the distance), so there is no pass to apply it. In
+    float32 the coefficients a are rounded (2^-24 each) and the three-term sum twice, so the
+    squared distance is within 2^-22 (|a_0| + |a_1| + |a_2|) <= 2^-22 (||d|| + r)^2 of its
+    float64 value, and the distance within 2^-23 (||d|| + r)^2 / g + 2^-24 g.
     """
     d = positions - targets
     dims = d.shape[1]
@@ -60,7 +65,8 @@ def goal_cost(
     affine[:, :dims] = 2.0 * radius * d
     affine[:, dims] = np.einsum("ij,ij->i", d, d) + radius**2
     affine *= weight if kind is GoalCost.squared else weight**2
-    cost = matmul_rows(affine, np.vstack([directions.T, np.ones(len(directions))]))
+    basis = np.vstack([directions.T, np.ones(len(directions))])
+    cost = matmul_rows(affine.astype(dtype, copy=False), basis.astype(dtype, copy=False))
     np.maximum(cost, 0.0, out=cost)
     return cost if kind is GoalCost.squared else np.sqrt(cost, out=cost)
 
@@ -73,19 +79,20 @@ def obstacle_cost(
     combine: ObstacleCombine,
     cutoff: float | None,
     weight: float = 1.0,
+    dtype: type = np.float64,
 ) -> np.ndarray:
     """(m, N) weight times M_p (eq. 12) at every contour point (w c_i as each peak's weight),
-    over the obstacles each vehicle knows, at the centres it estimates.
+    over the obstacles each vehicle knows, at the centres it estimates (in `dtype`).
 
     With a cutoff, an obstacle whose centre is farther than radius + cutoff * v_i from p_i is left
     out; each one left out is below c_i exp(-cutoff^2) at every contour point.
     """
     if weight == 0.0:
-        return np.zeros((len(positions), len(directions)))
+        return np.zeros((len(positions), len(directions)), dtype)
     owner, peak = known.within(positions, radius, cutoff)
     centres, widths, weights = known.peaks(owner, peak)
     return peaks_on_contour(
-        positions, directions, radius, owner, centres, widths, weight * weights, combine
+        positions, directions, radius, owner, centres, widths, weight * weights, combine, dtype
     )
 
 
@@ -131,8 +138,9 @@ def neighbour_cost(
 
     Peaks whose centre is farther than radius + cutoff * width from p_i are left out; each one
     left out is below exp(-cutoff^2) at every contour point. Evaluated in float32 (the log keeps
-    float32 too): a kept peak's exponent is above -(2 radius / width + cutoff)^2, so its relative
-    error is below that bound plus one, times 2^-23 (8e-6 for the defaults).
+    float32 too): a kept peak's coefficients sum to at most ((1 + sqrt 2) radius / width +
+    cutoff)^2 (`peaks_on_contour`), so its relative error is below that plus one, times 2^-22
+    (1.9e-5 for the defaults).
     """
     if weight == 0.0:
         return np.zeros((len(positions), len(directions)))
@@ -156,11 +164,12 @@ def goal_and_obstacle_costs(
     targets: np.ndarray,
     perception: Perception,
     planner: SampledPlannerConfig,
+    dtype: type = np.float64,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(m, N) w2 g and w1 M_p on every vehicle's contour (Step 3), over what it knows."""
     directions = contour_directions(planner.n_directions)
     r = planner.contour_radius
-    goal = goal_cost(positions, directions, r, targets, planner.goal_cost, planner.w_goal)
+    goal = goal_cost(positions, directions, r, targets, planner.goal_cost, planner.w_goal, dtype)
     obstacle = obstacle_cost(
         positions,
         directions,
@@ -169,6 +178,7 @@ def goal_and_obstacle_costs(
         planner.obstacle_combine,
         planner.obstacle_cutoff,
         planner.w_obstacle,
+        dtype,
     )
     return goal, obstacle
 
@@ -180,8 +190,10 @@ def contour_costs(
     perception: Perception,
     planner: ContourPlannerConfig,
 ) -> CostTerms:
-    """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum."""
-    goal, obstacle = goal_and_obstacle_costs(positions, targets, perception, planner)
+    """Score every vehicle's contour (Steps 3-4): the weighted terms and their sum, in the
+    planner's precision (the neighbour term in float32 either way)."""
+    dtype = np.float32 if planner.precision is Precision.float32 else np.float64
+    goal, obstacle = goal_and_obstacle_costs(positions, targets, perception, planner, dtype)
     directions = contour_directions(planner.n_directions)
     r = planner.contour_radius
     neighbour = neighbour_cost(
