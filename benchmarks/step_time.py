@@ -1,5 +1,6 @@
 """Benchmark: ms per simulation step against the bare exponentials of the obstacle term, and the
-cost of sensing and of moving obstacles against today's step at the same size.
+cost of sensing, of moving obstacles, of dense obstacles and of float32 against today's step at
+the same size, on one core.
 
     python benchmarks/step_time.py [--sizes 4 100 1000 10000] [--steps 20] [--repeats 5]
         [--planners paper orca ...]
@@ -13,11 +14,20 @@ load hits them alike. Beside it, the best time of `np.exp(x, out=buf)` over m*N*
 into a preallocated buffer (n obstacles): the floor any implementation of eq. (12) on the
 contour must pay; `ratio` says how close it comes (for every planner against the same floor).
 `vs today` is the row's step over today's (full knowledge, static obstacles) at the same size
-with the same planner; `agent-steps/s` is vehicles per second of step. `--planners` names
-options of the `planner` group (default: paper alone).
+with the same planner; `agent-steps/s` is vehicles per second of step. `peaks/veh` counts the
+peaks a sampling planner actually evaluates per vehicle (obstacles kept by the cutoff plus
+neighbour pairs; median over the timed steps), `evaluated` is the bare exponentials of those
+peaks times N in the precision used (float32 for neighbours, and for obstacles with
+`planner.precision=float32`), `eval ratio` the step over it. `--planners` names options of the
+`planner` group (default: paper alone). BLAS runs on one thread (OPENBLAS_NUM_THREADS=1 unless
+set): the targets are per core.
 """
 
 from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core; before numpy loads OpenBLAS
 
 import argparse
 import itertools
@@ -27,15 +37,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from troop.app.configs import compose_config
-from troop.config.schema import SampledPlannerConfig
+from troop.config.schema import ContourPlannerConfig, Precision, SampledPlannerConfig
 from troop.core.loop import run_steps
 from troop.core.planners import make_planner
+from troop.core.planners.contour import neighbour_pairs
 from troop.core.scenario import build_scenario
+from troop.core.state import StepRecord
 
 N_DIRECTIONS = 72
 N_OBSTACLES = 8
 MOVING_VEHICLES = 1000  # the size of the moving-obstacle rows
 MOVING_OBSTACLES = 100
+AREA_PER_OBSTACLE = 100.0  # the dense rows: one obstacle per 100 square units of workspace
 
 
 @dataclass(frozen=True)
@@ -65,19 +78,49 @@ def planner_overrides(planner: str) -> tuple[str, ...]:
     return (f"planner={planner}", *([f"planner.n_directions={N_DIRECTIONS}"] * sampled))
 
 
-def step_ms(row: Row, steps: int) -> float:
+@dataclass(frozen=True)
+class Timing:
+    """A row's median step and the peaks it evaluated (per step, median over the steps)."""
+
+    ms: float
+    obstacle_peaks: float  # (vehicle, obstacle) pairs kept by the cutoff
+    neighbour_peaks: float  # (vehicle, neighbour) pairs
+    single: bool  # obstacles in float32 (planner.precision=float32)
+
+
+def step_ms(row: Row, steps: int) -> Timing:
     """Median ms per whole step of the loop over `steps` steps after one warm-up step."""
     config = compose_config(*row.config_overrides())
     scenario = build_scenario(config.scenario, config.seed)
     records = run_steps(config, scenario, make_planner(config.planner, scenario))
-    stamps = [time.perf_counter() for _ in itertools.islice(records, steps + 2)]
+    kept: list[StepRecord] = []
+    stamps: list[float] = []
+    for record in itertools.islice(records, steps + 2):
+        stamps.append(time.perf_counter())
+        kept.append(record)
     records.close()
-    return 1e3 * float(np.median(np.diff(stamps)[1:]))
+    peaks = np.median([evaluated_peaks(r, config.planner) for r in kept[1:-1]], axis=0)
+    single = getattr(config.planner, "precision", Precision.float64) is Precision.float32
+    return Timing(1e3 * float(np.median(np.diff(stamps)[1:])), *peaks, single)
 
 
-def bare_exp_ms(values: int, repeats: int = 7) -> float:
-    """Best ms of np.exp over `values` float64 values into a warm preallocated buffer."""
-    x = -np.random.default_rng(0).random(values) * 10.0
+def evaluated_peaks(record: StepRecord, planner: object) -> tuple[int, int]:
+    """(obstacle, neighbour) peaks a sampling planner evaluates at this step (0, 0 otherwise)."""
+    if not isinstance(planner, SampledPlannerConfig) or record.perception is None:
+        return 0, 0
+    positions, perception = record.positions, record.perception
+    r = planner.contour_radius
+    owner, _ = perception.obstacles.within(positions, r, planner.obstacle_cutoff)
+    if not isinstance(planner, ContourPlannerConfig) or planner.w_neighbour == 0.0:
+        return len(owner), 0
+    reach = r + planner.neighbour_cutoff * planner.neighbour_width
+    pairs = neighbour_pairs(positions, record.state.predicted, reach, perception.neighbour_range)
+    return len(owner), len(pairs)
+
+
+def bare_exp_ms(values: int, repeats: int = 7, dtype: type = np.float64) -> float:
+    """Best ms of np.exp over `values` values into a warm preallocated buffer."""
+    x = (-np.random.default_rng(0).random(values) * 10.0).astype(dtype)
     out = np.empty_like(x)
     np.exp(x, out=out)
     best = np.inf
@@ -88,12 +131,42 @@ def bare_exp_ms(values: int, repeats: int = 7) -> float:
     return 1e3 * best
 
 
+def evaluated_ms(timing: Timing) -> float:
+    """The bare exponentials of the peaks a step evaluated, in the precision it used."""
+    obstacles = round(timing.obstacle_peaks * N_DIRECTIONS)
+    neighbours = round(timing.neighbour_peaks * N_DIRECTIONS)
+    if obstacles + neighbours == 0:
+        return np.nan  # nothing evaluated (not a sampling planner)
+    single = np.float32 if timing.single else np.float64
+    return bare_exp_ms(obstacles, dtype=single) + bare_exp_ms(neighbours, dtype=np.float32)
+
+
+def dense_obstacles(vehicles: int) -> int:
+    """One obstacle per AREA_PER_OBSTACLE of the swarm's workspace at this size."""
+    config = compose_config(*Row(vehicles, N_OBSTACLES, "", ()).config_overrides())
+    workspace = build_scenario(config.scenario, config.seed).world.workspace
+    return max(1, round(float(np.prod(workspace.upper - workspace.lower)) / AREA_PER_OBSTACLE))
+
+
 def groups(sizes: list[int], planner: str) -> list[list[Row]]:
     """Rows of `planner` timed together, today's step first in each group."""
+    contour = isinstance(compose_config(f"planner={planner}").planner, ContourPlannerConfig)
+    single = ("planner.precision=float32",)
     sensing = [
         [
             Row(m, N_OBSTACLES, "today", (), planner),
             Row(m, N_OBSTACLES, "sensing=local (shared, range 4)", ("sensing=local",), planner),
+            *([Row(m, N_OBSTACLES, "planner.precision=float32", single, planner)] * contour),
+        ]
+        for m in sizes
+    ]
+    dense = [
+        [
+            Row(m, dense_obstacles(m), "today, 1 obstacle per 100 square units", (), planner),
+            *(
+                [Row(m, dense_obstacles(m), "dense, planner.precision=float32", single, planner)]
+                * contour
+            ),
         ]
         for m in sizes
     ]
@@ -107,15 +180,16 @@ def groups(sizes: list[int], planner: str) -> list[list[Row]]:
             planner,
         ),
     ]
-    return [*sensing, moving]
+    return [*sensing, *dense, moving]
 
 
-def best_ms(rows: list[Row], steps: int, repeats: int) -> list[float]:
+def best_ms(rows: list[Row], steps: int, repeats: int) -> list[Timing]:
     """Best over `repeats` of each row's step_ms, the rows interleaved."""
-    best = [np.inf] * len(rows)
+    best: list[Timing | None] = [None] * len(rows)
     for _ in range(repeats):
-        best = [min(b, step_ms(row, steps)) for b, row in zip(best, rows, strict=True)]
-    return best
+        timings = [step_ms(row, steps) for row in rows]
+        best = [t if b is None or t.ms < b.ms else b for b, t in zip(best, timings, strict=True)]
+    return [b for b in best if b is not None]
 
 
 def main() -> None:
@@ -127,16 +201,21 @@ def main() -> None:
     args = parser.parse_args()
     print(
         f"{'vehicles':>9} {'ms/step':>9} {'bare exp ms':>12} {'ratio':>7} "
-        f"{'obstacles':>9} {'vs today':>8} {'agent-steps/s':>13} {'planner':>8}  world"
+        f"{'obstacles':>9} {'vs today':>8} {'agent-steps/s':>13} {'peaks/veh':>9} "
+        f"{'evaluated':>9} {'eval ratio':>10} {'planner':>8}  world"
     )
     for rows in (rows for planner in args.planners for rows in groups(args.sizes, planner)):
         times = best_ms(rows, args.steps, args.repeats)
-        for row, step in zip(rows, times, strict=True):
+        for row, timing in zip(rows, times, strict=True):
+            step = timing.ms
             bare = bare_exp_ms(row.vehicles * N_DIRECTIONS * row.obstacles)
+            peaks = (timing.obstacle_peaks + timing.neighbour_peaks) / row.vehicles
+            floor = evaluated_ms(timing)
             print(
                 f"{row.vehicles:>9} {step:>9.2f} {bare:>12.3f} {step / bare:>7.1f} "
-                f"{row.obstacles:>9} {step / times[0]:>8.2f} {row.vehicles / step * 1e3:>13,.0f} "
-                f"{row.planner:>8}  {row.world}",
+                f"{row.obstacles:>9} {step / times[0].ms:>8.2f} "
+                f"{row.vehicles / step * 1e3:>13,.0f} {peaks:>9.2f} {floor:>9.3f} "
+                f"{step / floor:>10.1f} {row.planner:>8}  {row.world}",
                 flush=True,
             )
 
