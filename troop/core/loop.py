@@ -106,6 +106,7 @@ def simulate(
     world = scenario.world
     sensor = FullKnowledge(world.moving) if sensor is None else sensor
     state = initial_state(scenario)
+    proximity = Proximity(state.positions)  # pair searches: a tree every few poses
     k = 0
     while k < scenario.max_steps and not state.arrived.all():
         if clamp_at(scenario, planner) is ClampAt.start:
@@ -113,7 +114,7 @@ def simulate(
         obstacles = world.obstacles_at(k)
         perception = sensor.observe(k, state.positions, obstacles)
         started = time.perf_counter()
-        proximity = Proximity(state.positions)  # one tree for the planner and the separation
+        proximity = proximity.moved(state.positions)  # the planner's, the separation's, the shift's
         plan = planner.plan(
             state.positions,
             state.predicted,

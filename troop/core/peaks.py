@@ -14,6 +14,24 @@ from scipy.sparse import csr_matrix
 from troop.config.schema import ObstacleCombine
 from troop.core.geometry import matmul_rows, squared_norms
 
+
+class Scratch:
+    """One reusable buffer for the largest temporary of a step (the peaks' exponentials, K x N):
+    a fresh array of megabytes costs a page fault per 4 KiB on first touch, more than the
+    arithmetic over it. The core is single-threaded; an array taken is valid until the next."""
+
+    def __init__(self) -> None:
+        self.buffer = np.empty(0, dtype=np.uint8)
+
+    def take(self, rows: int, columns: int, dtype: type) -> np.ndarray:
+        """An uninitialised (rows, columns) array of `dtype` over the buffer (grown if short)."""
+        size = rows * columns * np.dtype(dtype).itemsize
+        if len(self.buffer) < size:
+            self.buffer = np.empty(size + size // 4, dtype=np.uint8)  # room to grow a little
+        return self.buffer[:size].view(dtype).reshape(rows, columns)
+
+
+SCRATCH = Scratch()
 EXPONENT_FLOOR = -700.0  # exp(-700) ~ 1e-304: keeps exp out of float64's slow underflow path
 BLOCK_VALUES = 1 << 17  # (rows x N) values per block (1 MiB of float64): it stays in L2
 
@@ -64,7 +82,7 @@ def peaks_on_contour(
     if combine is ObstacleCombine.max:
         return largest_peaks(affine, basis, floor, owner, starts, cuts, m)
     k = len(owner)
-    exponentials: np.ndarray = np.empty((k, n), dtype=dtype)
+    exponentials = SCRATCH.take(k, n, dtype)
     for lo, hi in itertools.pairwise(cuts):  # each block's exponents stay in cache for exp
         z = matmul_rows(affine[lo:hi], basis, out=exponentials[lo:hi])
         if floor is not None:

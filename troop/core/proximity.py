@@ -2,8 +2,9 @@
 the smallest separation all ask one `Proximity`, which searches one KD-tree once.
 
 The widest search of a pose is kept: a narrower one filters its pairs, the smallest separation
-is the nearest of them, and the same vehicles after a step (`moved`) filter them too while no
-vehicle has moved far enough to bring in a pair the search left out. Every filter is the exact
+is the nearest of them, and the same vehicles after a step or a few (`moved`) filter them too
+while no vehicle has moved far enough to bring in a pair the search left out (a tree search
+reaches SKIN farther than asked, to last a few steps). Every filter is the exact
 test d^2 <= radius^2 with d^2 summed as the tree sums it, so the pairs and distances are those
 a tree of their own gives.
 
@@ -20,6 +21,7 @@ from scipy.spatial import cKDTree
 
 from troop.core.geometry import squared_norms
 
+SKIN = 0.25  # a tree search reaches this fraction farther, so that later poses can filter it
 APART = 1e12  # the world coordinate's unit: beyond any radius or workspace (exact up to 3e7 worlds)
 MARGIN = 1e-6  # widens the reach of a moved pose's search against rounding
 
@@ -46,9 +48,9 @@ class Proximity:
         return 1 if self.world is None else int(self.world.max(initial=-1)) + 1
 
     def moved(self, positions: np.ndarray) -> Proximity:
-        """The same vehicles (and worlds) at new (m, D) positions: their searches filter this
-        pose's pairs when those cover them (no new tree)."""
-        return Proximity(positions, self.world, self)
+        """The same vehicles (and worlds) at new (m, D) positions: their searches filter the
+        pairs of the last tree search (this pose's or its origin's) when those cover them."""
+        return Proximity(positions, self.world, self if self.origin is None else self.origin)
 
     def pairs(self, radius: float, both: bool = False) -> np.ndarray:
         """(K, 2) pairs (i, j), i < j, of one world with ||p_i - p_j|| <= radius, sorted by i
@@ -82,13 +84,14 @@ class Proximity:
 
     def search(self, radius: float) -> None:
         """Find the pairs within `radius`: in the origin's pairs if they cover them, else in a
-        tree of these positions."""
+        tree of these positions (then within radius (1 + SKIN))."""
         cover = self.covering(radius)
-        if cover is None:
+        if cover is None:  # a tree of its own, reaching SKIN farther: it becomes an origin
+            radius *= 1.0 + SKIN
             tree = cKDTree(self.points(), balanced_tree=False)
             found = tree.query_pairs(radius, output_type="ndarray")  # i < j
             m = len(self.positions)
-            cover = column_pairs(np.sort(found[:, 0] * m + found[:, 1]), m)
+            cover, self.origin = column_pairs(np.sort(found[:, 0] * m + found[:, 1]), m), None
         gap = np.take(self.positions, cover[:, 1], axis=0)  # take: faster than [cover[:, 1]]
         gap -= np.take(self.positions, cover[:, 0], axis=0)
         squared = squared_norms(gap)  # as the tree sums them (its world term adds 0)

@@ -122,6 +122,26 @@ def test_moved_vehicles_get_the_pairs_of_a_tree_of_their_own(
     assert after.smallest().tolist() == [tree_smallest(moved[v]) for v in each]
 
 
+@PROFILE
+@given(troops(), st.integers(0, 2**32 - 1))
+def test_poses_moved_from_pose_to_pose_get_the_pairs_of_trees_of_their_own(
+    troop: Troop, seed: int
+) -> None:
+    """Five poses, each moved from the one before by up to a tenth of the radius: every pose's
+    pairs and separations are those of a tree of its own, whether they come from the first
+    pose's tree (within its SKIN) or from a new one."""
+    positions, _, world, radius = troop
+    rng = np.random.default_rng(seed)
+    proximity = Proximity(positions, world)
+    for _ in range(5):
+        positions = positions + rng.uniform(-0.1, 0.1, positions.shape) * radius
+        proximity = proximity.moved(positions)
+        each = blocks(world)
+        expected = alone(world, [tree_pairs(positions[v], radius) for v in each])
+        assert np.array_equal(proximity.pairs(radius), expected)
+        assert proximity.smallest().tolist() == [tree_smallest(positions[v]) for v in each]
+
+
 def test_a_world_of_one_vehicle_has_no_separation_and_no_pairs() -> None:
     positions = np.array([[0.0, 0.0], [0.0, 0.0], [3.0, 4.0], [0.0, 0.0]])
     proximity = Proximity(positions, np.array([0, 1, 1, 2]))
