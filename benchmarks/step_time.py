@@ -3,7 +3,7 @@ cost of sensing, of moving obstacles, of dense obstacles and of float32 against 
 the same size, on one core.
 
     python benchmarks/step_time.py [--sizes 4 100 1000 10000] [--steps 20] [--repeats 5]
-        [--planners paper orca ...]
+        [--planners paper orca ...] [--today-only]
 
 Every row is the `swarm` scenario with neighbours on (N = 72 directions for a sampling
 planner), timed as whole steps of the loop itself (`troop.core.loop.run_steps`: the world's
@@ -89,19 +89,22 @@ class Timing:
 
 
 def step_ms(row: Row, steps: int) -> Timing:
-    """Median ms per whole step of the loop over `steps` steps after one warm-up step."""
+    """Median ms per whole step of the loop over `steps` steps after one warm-up step (the
+    peaks are counted between steps, off the clock, and no record is kept)."""
     config = compose_config(*row.config_overrides())
     scenario = build_scenario(config.scenario, config.seed)
     records = run_steps(config, scenario, make_planner(config.planner, scenario))
-    kept: list[StepRecord] = []
-    stamps: list[float] = []
+    seconds: list[float] = []
+    peaks: list[tuple[int, int]] = []
+    resumed = time.perf_counter()
     for record in itertools.islice(records, steps + 2):
-        stamps.append(time.perf_counter())
-        kept.append(record)
+        seconds.append(time.perf_counter() - resumed)
+        peaks.append(evaluated_peaks(record, config.planner))
+        resumed = time.perf_counter()
     records.close()
-    peaks = np.median([evaluated_peaks(r, config.planner) for r in kept[1:-1]], axis=0)
+    counts = np.median(peaks[2:], axis=0)
     single = getattr(config.planner, "precision", Precision.float64) is Precision.float32
-    return Timing(1e3 * float(np.median(np.diff(stamps)[1:])), *peaks, single)
+    return Timing(1e3 * float(np.median(seconds[2:])), *counts, single)
 
 
 def evaluated_peaks(record: StepRecord, planner: object) -> tuple[int, int]:
@@ -148,8 +151,11 @@ def dense_obstacles(vehicles: int) -> int:
     return max(1, round(float(np.prod(workspace.upper - workspace.lower)) / AREA_PER_OBSTACLE))
 
 
-def groups(sizes: list[int], planner: str) -> list[list[Row]]:
-    """Rows of `planner` timed together, today's step first in each group."""
+def groups(sizes: list[int], planner: str, today_only: bool) -> list[list[Row]]:
+    """Rows of `planner` timed together, today's step first in each group (only it, and no
+    moving-obstacle rows, with `today_only`)."""
+    if today_only:
+        return [[Row(m, N_OBSTACLES, "today", (), planner)] for m in sizes]
     contour = isinstance(compose_config(f"planner={planner}").planner, ContourPlannerConfig)
     single = ("planner.precision=float32",)
     sensing = [
@@ -198,13 +204,15 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--planners", nargs="+", default=["paper"], help="planner options")
+    parser.add_argument("--today-only", action="store_true", help="only today's rows")
     args = parser.parse_args()
     print(
         f"{'vehicles':>9} {'ms/step':>9} {'bare exp ms':>12} {'ratio':>7} "
         f"{'obstacles':>9} {'vs today':>8} {'agent-steps/s':>13} {'peaks/veh':>9} "
         f"{'evaluated':>9} {'eval ratio':>10} {'planner':>8}  world"
     )
-    for rows in (rows for planner in args.planners for rows in groups(args.sizes, planner)):
+    planners = args.planners
+    for rows in (rows for p in planners for rows in groups(args.sizes, p, args.today_only)):
         times = best_ms(rows, args.steps, args.repeats)
         for row, timing in zip(rows, times, strict=True):
             step = timing.ms

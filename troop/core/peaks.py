@@ -23,7 +23,7 @@ class Scratch:
     def __init__(self) -> None:
         self.buffer = np.empty(0, dtype=np.uint8)
 
-    def take(self, rows: int, columns: int, dtype: type) -> np.ndarray:
+    def take(self, rows: int, columns: int, dtype: type | np.dtype) -> np.ndarray:
         """An uninitialised (rows, columns) array of `dtype` over the buffer (grown if short)."""
         size = rows * columns * np.dtype(dtype).itemsize
         if len(self.buffer) < size:
@@ -34,6 +34,7 @@ class Scratch:
 SCRATCH = Scratch()
 EXPONENT_FLOOR = -700.0  # exp(-700) ~ 1e-304: keeps exp out of float64's slow underflow path
 BLOCK_VALUES = 1 << 17  # (rows x N) values per block (1 MiB of float64): it stays in L2
+CHUNK_VALUES = 1 << 20  # values per sparse sum (8 blocks): the buffer stays in cache
 
 
 def peaks_on_contour(
@@ -54,7 +55,7 @@ def peaks_on_contour(
     peaks are summed (eq. 12) or the largest is taken (Passino); a vehicle with none scores 0.
     The exponent is affine in u: ln c - (||d||^2 + r^2)/v^2 - (2 r / v^2) d.u with d = p - x_s.
     Exponents and exponentials are computed in cache-sized blocks that never split a vehicle's
-    peaks; the sum is one sparse pass adding each vehicle's peaks in order. With
+    peaks; the sum is a sparse pass per chunk of blocks adding each vehicle's peaks in order. With
     dtype=float32 the per-point work runs in single precision: the exponent's coefficients
     (z = a . [u; 1], from float64) are rounded to float32, and each peak's relative error stays
     below (sum |a| + 1) 2^-22.
@@ -81,16 +82,40 @@ def peaks_on_contour(
     cuts = np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
     if combine is ObstacleCombine.max:
         return largest_peaks(affine, basis, floor, owner, starts, cuts, m)
-    k = len(owner)
-    exponentials = SCRATCH.take(k, n, dtype)
-    for lo, hi in itertools.pairwise(cuts):  # each block's exponents stay in cache for exp
-        z = matmul_rows(affine[lo:hi], basis, out=exponentials[lo:hi])
-        if floor is not None:
-            np.maximum(z, floor, out=z)
-        np.exp(z, out=z)
-    first = np.searchsorted(owner, np.arange(m + 1))  # row i's peaks: first[i] to first[i + 1]
-    members: csr_matrix = csr_matrix((np.ones(k, dtype), np.arange(k), first), shape=(m, k))
-    return np.asarray(members @ exponentials)  # each row summed in order
+    return summed_peaks(affine, basis, floor, owner, cuts, m)
+
+
+def summed_peaks(
+    affine: np.ndarray,
+    basis: np.ndarray,
+    floor: float | None,
+    owner: np.ndarray,
+    cuts: np.ndarray,
+    m: int,
+) -> np.ndarray:
+    """(m, N) the sum of each vehicle's peaks (eq. 12): exponentials block by block (`cuts`)
+    into a reused buffer of up to CHUNK_VALUES, each chunk of blocks summed in one sparse pass
+    that adds each vehicle's peaks in order, while the chunk is still in cache."""
+    n = basis.shape[1]
+    cost = np.zeros((m, n), basis.dtype)
+    first = np.searchsorted(owner, np.arange(m + 1))  # vehicle i's peaks: first[i] to first[i + 1]
+    per_chunk = max(1, CHUNK_VALUES // BLOCK_VALUES)
+    for start in range(0, len(cuts) - 1, per_chunk):
+        blocks = cuts[start : start + per_chunk + 1].tolist()
+        lo, hi = blocks[0], blocks[-1]
+        chunk = SCRATCH.take(hi - lo, n, basis.dtype)
+        for a, b in itertools.pairwise(blocks):
+            z = matmul_rows(affine[a:b], basis, out=chunk[a - lo : b - lo])
+            if floor is not None:
+                np.maximum(z, floor, out=z)
+            np.exp(z, out=z)
+        low, high = int(owner[lo]), int(owner[hi - 1]) + 1  # the chunk's vehicles
+        members: csr_matrix = csr_matrix(
+            (np.ones(hi - lo, basis.dtype), np.arange(hi - lo), first[low : high + 1] - lo),
+            shape=(high - low, hi - lo),
+        )
+        cost[low:high] = members @ chunk
+    return cost
 
 
 def largest_peaks(

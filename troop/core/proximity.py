@@ -102,8 +102,8 @@ class Proximity:
     def covering(self, radius: float) -> np.ndarray | None:
         """The origin's pairs when they hold every pair within `radius` here: a pair closer
         than radius now was closer than radius + 2 max ||moved|| there (None: they do not)."""
-        if self.origin is None:
-            return None
+        if self.origin is None or self.origin.positions.shape != self.positions.shape:
+            return None  # no origin, or other vehicles
         moved = self.positions - self.origin.positions
         reach = radius + 2.0 * np.sqrt(np.max(squared_norms(moved), initial=0.0))
         reach += MARGIN * (1.0 + reach)

@@ -1,14 +1,18 @@
 """planner.precision=float32: the goal and obstacle terms in single precision stay within their
 stated bounds of float64 (troop.core.planners.contour.goal_cost, troop.core.peaks), on cases
-whose values can be checked by hand, and the option is left out of the logged config when off."""
+whose values can be checked by hand, and the option is left out of the logged config when off;
+the peaks' blocks and chunks change no bit of their sum."""
 
 from __future__ import annotations
 
 import math
+from unittest import mock
 
 import numpy as np
+import pytest
 
 from troop.config.schema import GoalCost, ObstacleCombine, without_options_off
+from troop.core import peaks as peaks_module
 from troop.core.peaks import peaks_on_contour
 from troop.core.planners.contour import contour_directions, goal_cost
 
@@ -49,3 +53,34 @@ def test_precision_float64_is_left_out_of_the_logged_config() -> None:
     assert without_options_off({"planner": planner}) == {"planner": {"n_directions": 72}}
     single = {"n_directions": 72, "precision": "float32"}
     assert without_options_off({"planner": single}) == {"planner": single}
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_peaks_summed_over_many_blocks_and_chunks_add_each_vehicles_peaks_in_order(
+    dtype: type,
+) -> None:
+    """With blocks of 24 values (3 rows at N = 8) and chunks of 2 blocks, 120 peaks of 30
+    vehicles (some with none, every one with two or more so no block is a single row) give the
+    bits of one exponent product for all peaks and a sequential sum per vehicle."""
+    rng = np.random.default_rng(3)
+    directions = contour_directions(8)
+    owner = np.sort(rng.choice(np.arange(0, 60, 2), 60)).repeat(2)  # vehicles 0..58, even
+    centres = rng.uniform(-3, 3, (60, 2))
+    peaks = rng.uniform(-3, 3, (len(owner), 2))
+    widths, weights = rng.uniform(0.5, 2.0, len(owner)), rng.uniform(0.5, 2.0, len(owner))
+    with (
+        mock.patch.object(peaks_module, "BLOCK_VALUES", 24),
+        mock.patch.object(peaks_module, "CHUNK_VALUES", 48),
+    ):
+        got = peaks_on_contour(
+            centres, directions, 1.0, owner, peaks, widths, weights, ObstacleCombine.sum, dtype
+        )
+    d = centres[owner] - peaks
+    inv_v2 = 1.0 / widths**2  # the coefficients as troop.core.peaks rounds them
+    offset = np.log(weights) - (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + 1.0) * inv_v2
+    affine = np.column_stack([d * (-2.0 * inv_v2)[:, None], offset]).astype(dtype)
+    values = np.exp(affine @ np.vstack([directions.T, np.ones(8)]).astype(dtype))
+    expected = np.zeros((60, 8), dtype)
+    for k, vehicle in enumerate(owner):  # in order, peak after peak
+        expected[vehicle] += values[k]
+    assert np.array_equal(got, expected)
