@@ -9,7 +9,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-from scipy.sparse import csr_matrix
+from scipy.sparse._sparsetools import csr_matvecs  # csr @ dense's kernel, with no matrix to build
 
 from troop.config.schema import ObstacleCombine
 from troop.core.geometry import matmul_rows, squared_norms
@@ -95,9 +95,11 @@ def summed_peaks(
 ) -> np.ndarray:
     """(m, N) the sum of each vehicle's peaks (eq. 12): exponentials block by block (`cuts`)
     into a reused buffer of up to CHUNK_VALUES, each chunk of blocks summed in one sparse pass
-    that adds each vehicle's peaks in order, while the chunk is still in cache."""
+    (scipy's csr @ dense kernel, straight into the cost rows) that adds each vehicle's peaks in
+    order, while the chunk is still in cache."""
     n = basis.shape[1]
     cost = np.zeros((m, n), basis.dtype)
+    flat = cost.reshape(-1)  # a view: the sparse kernel adds into it
     first = np.searchsorted(owner, np.arange(m + 1))  # vehicle i's peaks: first[i] to first[i + 1]
     per_chunk = max(1, CHUNK_VALUES // BLOCK_VALUES)
     for start in range(0, len(cuts) - 1, per_chunk):
@@ -110,11 +112,16 @@ def summed_peaks(
                 np.maximum(z, floor, out=z)
             np.exp(z, out=z)
         low, high = int(owner[lo]), int(owner[hi - 1]) + 1  # the chunk's vehicles
-        members: csr_matrix = csr_matrix(
-            (np.ones(hi - lo, basis.dtype), np.arange(hi - lo), first[low : high + 1] - lo),
-            shape=(high - low, hi - lo),
+        csr_matvecs(  # cost[low:high] += members @ chunk, row i adding its peaks in order
+            high - low,
+            hi - lo,
+            n,
+            first[low : high + 1] - lo,
+            np.arange(hi - lo),
+            np.ones(hi - lo, basis.dtype),
+            chunk.reshape(-1),
+            flat[low * n : high * n],
         )
-        cost[low:high] = members @ chunk
     return cost
 
 
