@@ -169,9 +169,7 @@ def groups(sizes: list[int], planner: str, today_only: bool) -> list[list[Row]]:
     spread = ("scenario.obstacles.gap=null",)  # placed without a gap, as in open_field
     dense = [
         [
-            Row(
-                m, dense_obstacles(m), "1 obstacle per 100 square units (gap=null)", spread, planner
-            ),
+            Row(m, dense_obstacles(m), "1 obstacle per 100 sq. units (gap=null)", spread, planner),
             *(
                 [Row(m, dense_obstacles(m), "dense, float32", (*spread, *single), planner)]
                 * contour
