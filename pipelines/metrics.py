@@ -33,37 +33,32 @@ import hashlib
 import json
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 
 from pipelines.integrity import Entry, as_entry, digest_entry, read_recorded
-from pipelines.read import RunLog, each_run, read_run
+from pipelines.read import LogHead, each_run, log_stream
+from pipelines.vehicle_metrics import STUCK_PROGRESS, STUCK_WINDOW, StuckRule, VehicleTally
 from troop.atomic import Digest, file_digest, write_atomically, write_json
 from troop.log_contract import (
     COMPLETE,
     LOG_FILE,
     METRICS_FILE,
+    OBSTACLE_POSES,
+    POSES,
+    SENSING,
     SHA256,
     SIZE,
     TIMING_FILE,
     VEHICLES_TABLE,
 )
 
-STUCK_WINDOW = 100  # steps
-STUCK_PROGRESS = 1.0  # distance units
+METRICS_TOPICS = (POSES, OBSTACLE_POSES, SENSING)  # what the metrics read of a log
+DEFAULT_RULE = StuckRule()
 VERSION = 2  # bump when a definition changes: aggregate recomputes older metrics.json files
-SLACK = 1e-9  # the safe-distance shift leaves pairs at safe_distance up to rounding
-
-
-@dataclass(frozen=True)
-class StuckRule:
-    window: int = STUCK_WINDOW
-    progress: float = STUCK_PROGRESS
 
 
 def arrival_steps(distance: np.ndarray, tolerance: float | None) -> np.ndarray:
@@ -74,148 +69,14 @@ def arrival_steps(distance: np.ndarray, tolerance: float | None) -> np.ndarray:
     return np.where(near.any(axis=0), near.argmax(axis=0), -1)
 
 
-def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
-    """(K+1, m, 2) -> (K+1, m) distance to the nearest other vehicle (inf for a lone one)."""
-    if positions.shape[1] < 2:
-        return np.full(positions.shape[:2], np.inf)
-    # asarray: no copy of the (m, 2) distances, only their type (a query of many points)
-    return np.stack([np.asarray(cKDTree(p).query(p, k=2)[0])[:, 1] for p in positions])
-
-
-CLEARANCE_GAPS = 1 << 21  # (pose, vehicle, obstacle) gaps per block: about 100 MiB of temporaries
-
-
-def clearance(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """(K+1, m, 2) positions, (K+1, n, 2) centres at each pose -> (K+1, m) distance to the
-    nearest obstacle centre, in its widths v_i. Computed in blocks of poses, so that a long run
-    among many obstacles never holds all its (K+1, m, n) gaps at once."""
-    if centres.shape[1] == 0:
-        return np.full(positions.shape[:2], np.inf)
-    block = max(1, CLEARANCE_GAPS // (positions.shape[1] * centres.shape[1]))
-    return np.concatenate(
-        [
-            nearest_core(positions[k : k + block], centres[k : k + block], widths)
-            for k in range(0, len(positions), block)
-        ]
-    )
-
-
-def nearest_core(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """clearance for (b, m, 2) positions and (b, n, 2) centres -> (b, m)."""
-    gap = positions[:, :, None, :] - centres[:, None, :, :]
-    return (np.linalg.norm(gap, axis=-1) / widths).min(axis=-1)
-
-
-def heading_change(headings: np.ndarray, moving_steps: np.ndarray) -> np.ndarray:
-    """(K+1, m) headings -> (m,) mean |change| per step over each vehicle's moving steps."""
-    turn = np.abs(np.angle(np.exp(1j * np.diff(headings, axis=0))))  # wrapped to [0, pi]
-    counted = np.arange(len(turn))[:, None] < moving_steps[None, :]
-    with np.errstate(invalid="ignore"):
-        return np.where(counted, turn, 0.0).sum(axis=0) / moving_steps
-
-
-def step_reach(log: RunLog) -> np.ndarray:
-    """(m,) lambda_i (1 + f): how near its goal a vehicle's own steps bring it (f: the
-    perturbation's fraction, 0 when it is off or not logged)."""
-    perturbation = log.config.get("planner", {}).get("perturbation", {})
-    fraction = perturbation.get("fraction", 0.0) if perturbation.get("enabled") else 0.0
-    return log.world_array("vehicle_step") * (1.0 + fraction)
-
-
-def stuck(
-    distance: np.ndarray, arrived: np.ndarray, reach: np.ndarray | None, rule: StuckRule
-) -> np.ndarray:
-    """(K+1, m) distances -> (m,) away from the goal and < rule.progress closer over the last
-    window. Away: not `arrived` with a goal tolerance (reach None); without one, farther than
-    `reach` (m,) at every pose of the window.
-
-    A run shorter than the window says nothing: no vehicle is stuck in it.
-    """
-    if len(distance) - 1 < rule.window:
-        return np.zeros(distance.shape[1], dtype=bool)
-    window = distance[-1 - rule.window :]
-    away = ~arrived if reach is None else (window > reach).all(axis=0)
-    return away & (window[0] - window[-1] < rule.progress)
-
-
-def sensing_columns(log: RunLog, planned_steps: np.ndarray) -> dict[str, Any]:
-    """Per vehicle: the obstacles it sensed itself, the first pose it sensed each (-1: never),
-    and its steps planned with an incomplete map (of its first `planned_steps` (m,) steps)."""
-    m, sensing = log.n_vehicles, log.sensing
-    if sensing is None:  # full knowledge: every obstacle known at every step, none sensed
-        return {
-            "obstacles_sensed": np.full(m, np.nan),
-            "first_sensed": [None] * m,
-            "steps_incomplete_map": np.zeros(m, dtype=int),
-        }
-    first = sensing.first_sensed  # (m, n)
-    n = sensing.known.shape[2]
-    incomplete = sensing.known[:-1].sum(axis=2) < n  # (K, m)
-    planned = np.arange(log.steps)[:, None] < planned_steps[None, :]
-    return {
-        "obstacles_sensed": (first >= 0).sum(axis=1),
-        "first_sensed": first.tolist(),
-        "steps_incomplete_map": (incomplete & planned).sum(axis=0),
-    }
-
-
-def discovery_steps(log: RunLog) -> list[int | None] | None:
-    """Per obstacle, the first pose at which any vehicle sensed it (None: never); None without
-    sensing."""
-    if log.sensing is None:
-        return None
-    return [k if k >= 0 else None for k in log.sensing.discovered.tolist()]
-
-
-def vehicle_table(log: RunLog, rule: StuckRule) -> pd.DataFrame:
-    """One row per vehicle with every per-vehicle metric."""
-    p, w = log.positions, log.world
-    distance = np.linalg.norm(p - log.targets[None], axis=-1)
-    arrival = arrival_steps(distance, w["goal_tolerance"])
-    arrived = arrival >= 0
-    moving = np.where(arrived, arrival, log.steps)
-    path = np.linalg.norm(np.diff(p, axis=0), axis=-1).sum(axis=0)
-    straight = np.maximum(distance[0] - (w["goal_tolerance"] or 0.0), 0.0)
-    nearest = nearest_neighbour(p)
-    clear = clearance(p, log.true_centres, log.world_array("obstacle_widths"))
-    reach = None if w["goal_tolerance"] is not None else step_reach(log)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(arrived & (straight > 0), path / straight, np.nan)
-    return pd.DataFrame(
-        {
-            "vehicle": np.arange(log.n_vehicles),
-            "group": w["vehicle_group"],
-            "goal": w["vehicle_goal"],
-            "arrived": arrived,
-            "steps_to_arrive": np.where(arrived, arrival, np.nan),
-            "path_length": path,
-            "straight_line": straight,
-            "path_ratio": ratio,
-            "final_distance": distance[-1],
-            "min_separation": finite_or_nan(nearest.min(axis=0)),
-            "steps_below_safe": (nearest < w["safe_distance"] - SLACK).sum(axis=0),
-            "contacts": (nearest < 2 * w["vehicle_radius"]).sum(axis=0),
-            "min_clearance": finite_or_nan(clear.min(axis=0)),
-            "steps_in_core": (clear < w["core_radius"]).sum(axis=0),
-            "mean_heading_change": heading_change(log.headings, moving),
-            "stuck": stuck(distance, arrived, reach, rule),
-            **sensing_columns(log, moving),
-        }
-    )
-
-
-def finite_or_nan(values: np.ndarray) -> np.ndarray:
-    return np.where(np.isfinite(values), values, np.nan)
-
-
-def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[str, Any]:
+def run_metrics(log: LogHead, tally: VehicleTally, vehicles: pd.DataFrame) -> dict[str, Any]:
     """Run-level metrics: the run's identity, outcome and the per-vehicle columns summarised."""
-    config = log.config
+    config, rule = log.config, tally.rule
     scenario = config.get("scenario", {})
     timing = log.timing or {}
     planner_ms = timing.get("planner_ms_per_step")
     arrivals = vehicles["steps_to_arrive"]
-    discovered = discovery_steps(log)
+    discovered = tally.discovery_steps()
     return {
         "metrics_version": VERSION,
         "run": str(log.path.parent),
@@ -223,8 +84,8 @@ def run_metrics(log: RunLog, vehicles: pd.DataFrame, rule: StuckRule) -> dict[st
         "seed": config.get("seed"),
         "status": log.status,
         "reason": log.reason,
-        "steps": log.steps,
-        "n_vehicles": log.n_vehicles,
+        "steps": tally.steps,
+        "n_vehicles": len(vehicles),
         "arrived": int(vehicles["arrived"].sum()),
         "all_arrived": bool(vehicles["arrived"].all()),
         "success": bool(
@@ -322,12 +183,15 @@ def none_if_nan(value: float) -> float | None:
     return None if value is None or not np.isfinite(value) else float(value)
 
 
-def metrics(path: str | Path, rule: StuckRule = StuckRule()) -> dict[str, Any]:
+def metrics(path: str | Path, rule: StuckRule = DEFAULT_RULE) -> dict[str, Any]:
     """Compute and write the metrics of the run at `path` (run folder or run.mcap)."""
-    log = read_run(path)
-    vehicles = vehicle_table(log, rule)
+    with log_stream(path, METRICS_TOPICS) as (log, poses):
+        tally = VehicleTally(log, rule)
+        for pose in poses:
+            tally.add(pose)
+    vehicles = tally.table()
     folder = log.path.parent
-    summary = {**run_metrics(log, vehicles, rule), "inputs": inputs(log.path)}
+    summary = {**run_metrics(log, tally, vehicles), "inputs": inputs(log.path)}
     table = folder / VEHICLES_TABLE
     write_atomically(table.with_suffix(".parquet"), lambda p: vehicles.to_parquet(p, index=False))
     write_atomically(table.with_suffix(".csv"), lambda p: vehicles.to_csv(p, index=False))
@@ -345,7 +209,7 @@ def inputs(log: Path, found: Digest | None = None) -> dict[str, Entry]:
 
 
 def cached(
-    folder: Path, rule: StuckRule = StuckRule(), log: Digest | None = None
+    folder: Path, rule: StuckRule = DEFAULT_RULE, log: Digest | None = None
 ) -> dict[str, Any] | None:
     """The run's metrics.json if it may be reused (see the module's doc), else None. `log`: the
     digest of its run.mcap, if already computed. Never raises on a bad file."""
@@ -376,7 +240,7 @@ def cached(
 
 
 def cached_metrics(
-    folder: Path, rule: StuckRule = StuckRule(), log: Digest | None = None
+    folder: Path, rule: StuckRule = DEFAULT_RULE, log: Digest | None = None
 ) -> dict[str, Any]:
     """metrics.json when it may be reused (`cached`), else computed from the log and written."""
     summary = cached(folder, rule, log)

@@ -17,6 +17,7 @@ import argparse
 import json
 import sys
 from collections.abc import Callable, Iterable, Iterator
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -86,25 +87,53 @@ class SensingLog:
 
 
 @dataclass(frozen=True)
-class RunLog:
+class LogHead:
+    """What a log says besides its poses: where it is, how the run ended, its metadata."""
+
     path: Path
     status: str  # "complete" or "incomplete"
     reason: str  # "all arrived", "max_steps", or what stopped the run
     world: dict[str, Any]  # troop.world metadata, decoded
     config: dict[str, Any]  # troop.config metadata, decoded
+    timing: dict[str, Any] | None  # timing.json beside the log, if there is one
+
+    @property
+    def complete(self) -> bool:
+        return self.status == COMPLETE
+
+    @property
+    def targets(self) -> np.ndarray:
+        """(m, 2) each vehicle's own goal point."""
+        return np.asarray(self.world["vehicle_target"], dtype=float)
+
+    def world_array(self, key: str) -> np.ndarray:
+        return np.asarray(self.world[key], dtype=float)
+
+
+@dataclass(frozen=True)
+class LoggedPose:
+    """Pose k as logged: the vehicles' poses decoded, the other messages at pose k as they are."""
+
+    positions: np.ndarray  # (m, 2)
+    headings: np.ndarray  # (m,)
+    costs: Any | None  # the troop.CostVectors message (None at the final pose)
+    centres: np.ndarray | None  # (n, 2) the obstacles' true centres (None: static obstacles)
+    sensing: Any | None  # the troop.Sensing message (None: full knowledge)
+    grid: Any | None  # the foxglove.Grid of M_p (logged once, with pose 0)
+
+
+@dataclass(frozen=True)
+class RunLog(LogHead):
+    """A whole log in memory (`read_run`); `log_stream` reads one pose at a time instead."""
+
     positions: np.ndarray  # (K+1, m, 2) poses k = 0..K
     headings: np.ndarray  # (K+1, m)
     cost_vehicles: np.ndarray  # (c,) the vehicles whose cost vectors are logged
     costs: dict[str, np.ndarray]  # goal/obstacle/neighbour/composite: (K, c, N) float32
     chosen: np.ndarray  # (K, c) chosen direction index
     obstacle_map: np.ndarray  # (rows, cols) M_p, row 0 at the lowest y
-    timing: dict[str, Any] | None  # timing.json beside the log, if there is one
     obstacle_poses: np.ndarray | None = None  # (K+1, n, 2) true centres per pose; None: static
     sensing: SensingLog | None = None  # None: full knowledge
-
-    @property
-    def complete(self) -> bool:
-        return self.status == COMPLETE
 
     @property
     def steps(self) -> int:
@@ -116,14 +145,6 @@ class RunLog:
         return self.positions.shape[1]
 
     @property
-    def targets(self) -> np.ndarray:
-        """(m, 2) each vehicle's own goal point."""
-        return np.asarray(self.world["vehicle_target"], dtype=float)
-
-    def world_array(self, key: str) -> np.ndarray:
-        return np.asarray(self.world[key], dtype=float)
-
-    @property
     def true_centres(self) -> np.ndarray:
         """(K+1, n, 2) every obstacle's true centre at each pose (static: the same at each)."""
         if self.obstacle_poses is not None:
@@ -132,18 +153,43 @@ class RunLog:
         return np.broadcast_to(centres, (len(self.positions), *centres.shape))
 
 
+Stamped = tuple[int, str, Any]  # (log time, topic, decoded message)
+
+
 def read_run(path: str | Path) -> RunLog:
-    """Load `path` (a run.mcap, or a run folder holding one). Raises LogError."""
+    """Load `path` (a run.mcap, or a run folder holding one) whole. Raises LogError."""
+    with log_stream(path) as (head, poses):
+        return run_log(head, list(poses))
+
+
+@contextmanager
+def log_stream(
+    path: str | Path, topics: tuple[str, ...] = READ_TOPICS
+) -> Iterator[tuple[LogHead, Iterator[LoggedPose]]]:
+    """The log at `path` (a run.mcap, or a run folder holding one): its head, and its poses one
+    at a time in order (`topics`: the messages to decode beside the poses), the file open for
+    the block. Memory stays that of a pose, whatever the length of the log (a log cut short is
+    salvaged first, its records held undecoded). Raises LogError, also while iterating."""
     path = Path(path)
     if path.is_dir():
         path = path / LOG_FILE
     if not path.is_file():
         raise LogError(f"{path}: no such file")
+    with ExitStack() as stack:
+        with read_errors(path):
+            if finished(path):
+                file = stack.enter_context(path.open("rb"))
+                head, messages = decode(path, file, topics)
+            else:
+                head, messages = salvaged(path, salvage(path), topics)
+        yield head, guarded(path, logged_poses(head, messages))
+
+
+@contextmanager
+def read_errors(path: Path) -> Iterator[None]:
+    """Any failure to decode the log at `path` as a LogError naming it."""
     try:
-        if not finished(path):
-            return salvaged_log(path, salvage(path))
-        with path.open("rb") as file:
-            return decode(path, file)
+        yield
     except McapError as error:
         raise LogError(f"{path}: corrupt, not a readable MCAP file ({error})") from error
     except LogError:
@@ -152,6 +198,11 @@ def read_run(path: str | Path) -> RunLog:
         raise LogError(
             f"{path}: corrupt, truncated or not a troop run log ({type(error).__name__}: {error})"
         ) from error
+
+
+def guarded(path: Path, poses: Iterator[LoggedPose]) -> Iterator[LoggedPose]:
+    with read_errors(path):
+        yield from poses
 
 
 def finished(path: Path) -> bool:
@@ -169,7 +220,8 @@ def finished(path: Path) -> bool:
     return tail == MAGIC and size >= 2 * len(MAGIC)
 
 
-def decode(path: Path, file: Any) -> RunLog:
+def decode(path: Path, file: Any, topics: tuple[str, ...]) -> tuple[LogHead, Iterator[Stamped]]:
+    """A finished log's head, and its messages of `topics` in the order written."""
     reader = make_reader(file, validate_crcs=True, decoder_factories=[DecoderFactory()])
     if reader.get_summary() is None:
         raise LogError(
@@ -179,55 +231,101 @@ def decode(path: Path, file: Any) -> RunLog:
         record.name: {key: json.loads(value) for key, value in record.metadata.items()}
         for record in reader.iter_metadata()
     }
+    status = metadata.get(STATUS, {"status": INCOMPLETE, "reason": f"no {STATUS}"})
+    messages = reader.iter_decoded_messages(topics=list(topics))  # log time: chunk by chunk
+    stamped = (
+        (message.log_time, channel.topic, decoded) for _, channel, message, decoded in messages
+    )
+    return log_head(path, metadata, status), stamped
+
+
+def log_head(path: Path, metadata: dict[str, dict[str, Any]], status: dict[str, Any]) -> LogHead:
     if WORLD not in metadata:
         raise LogError(f"{path}: not a troop run log (no {WORLD} metadata)")
-    messages = reader.iter_decoded_messages(topics=list(READ_TOPICS))
-    return run_log(
-        path, metadata, ((channel.topic, message) for _, channel, _, message in messages)
-    )
-
-
-def run_log(
-    path: Path,
-    metadata: dict[str, dict[str, Any]],
-    messages: Iterable[tuple[str, Any]],
-    salvaged: str | None = None,
-) -> RunLog:
-    """The RunLog of decoded (topic, message) pairs; `salvaged` says where a cut log ended."""
-    found: dict[str, list[Any]] = {topic: [] for topic in READ_TOPICS}
-    for topic, message in messages:
-        found[topic].append(message)
-    poses, grids = found[POSES], found[OBSTACLE_MAP]
-    costs = found[COSTS][: len(poses)]  # a chunk may end between a pose and its costs
-    if salvaged is not None:
-        if not poses:
-            raise LogError(f"{path}: truncated before the first step: nothing to salvage")
-        k = len(poses) - 1
-        status = {"status": INCOMPLETE, "reason": f"truncated at step {k} (salvaged {k} steps)"}
-    else:
-        status = metadata.get(STATUS, {"status": INCOMPLETE, "reason": f"no {STATUS}"})
-    if not poses:
-        if status.get("status") == INCOMPLETE:
-            reason = status.get("reason", "")
-            raise IncompleteLog(f"{path}: incomplete: interrupted before the first step ({reason})")
-        raise LogError(f"{path}: not a troop run log (no {POSES} messages)")
-    positions, headings = pose_arrays(poses)
-    vehicles, terms, chosen = cost_arrays(costs, metadata[WORLD])
-    return RunLog(
+    return LogHead(
         path=path,
         status=status["status"],
         reason=status.get("reason", ""),
         world=metadata[WORLD],
         config=metadata.get(CONFIG, {}),
-        positions=positions,
-        headings=headings,
+        timing=read_timing(path.parent / TIMING_FILE),
+    )
+
+
+def logged_poses(head: LogHead, messages: Iterable[Stamped]) -> Iterator[LoggedPose]:
+    """Pose by pose: the messages of one log time (one pose) together. A log cut short may end
+    with messages written before a pose that is not there (dropped). Raises LogError when a pose
+    lacks a message its options log, or when there is no pose at all."""
+    count = 0
+    for found in by_pose(messages):
+        if POSES not in found:
+            continue  # only at the end of a log cut short: the messages before a lost pose
+        positions, headings = pose_array(found[POSES])
+        yield LoggedPose(
+            positions,
+            headings,
+            found.get(COSTS),
+            centres(head, found, count),
+            per_pose(head, found, SENSING, WORLD_SENSING in head.world, count),
+            found.get(OBSTACLE_MAP),
+        )
+        count += 1
+    if count == 0:
+        if head.status == INCOMPLETE:
+            raise IncompleteLog(
+                f"{head.path}: incomplete: interrupted before the first step ({head.reason})"
+            )
+        raise LogError(f"{head.path}: not a troop run log (no {POSES} messages)")
+
+
+def by_pose(messages: Iterable[Stamped]) -> Iterator[dict[str, Any]]:
+    """{topic: message} per log time, in order (a topic seen again starts the next pose too)."""
+    found: dict[str, Any] = {}
+    time = None
+    for log_time, topic, message in messages:
+        if found and (log_time != time or topic in found):
+            yield found
+            found = {}
+        time, found[topic] = log_time, message
+    if found:
+        yield found
+
+
+def per_pose(head: LogHead, found: dict[str, Any], topic: str, logged: bool, k: int) -> Any:
+    """The message of `topic` at pose k when the log's options write one (else None)."""
+    if not logged:
+        return None
+    if topic not in found:
+        raise LogError(f"{head.path}: pose {k} has no {topic} message")
+    return found[topic]
+
+
+def centres(head: LogHead, found: dict[str, Any], k: int) -> np.ndarray | None:
+    """(n, 2) the obstacles' true centres at pose k, when they move (None when static)."""
+    message = per_pose(head, found, OBSTACLE_POSES, WORLD_MOTION in head.world, k)
+    if message is None:
+        return None
+    points = [(p.position.x, p.position.y) for p in message.poses]
+    return np.array(points, dtype=float).reshape(len(head.world["obstacle_weights"]), 2)
+
+
+def run_log(head: LogHead, poses: list[LoggedPose]) -> RunLog:
+    """The RunLog of a log's head and all its poses."""
+    sensing = [p.sensing for p in poses if p.sensing is not None]
+    motion = [p.centres for p in poses if p.centres is not None]
+    vehicles, terms, chosen = cost_arrays(
+        [p.costs for p in poses if p.costs is not None], head.world
+    )
+    return RunLog(
+        **{name: getattr(head, name) for name in LogHead.__dataclass_fields__},
+        positions=np.stack([p.positions for p in poses]),
+        headings=np.stack([p.headings for p in poses]),
         cost_vehicles=vehicles,
         costs=terms,
         chosen=chosen,
-        obstacle_map=grid_array(grids[0] if grids else None),
-        timing=read_timing(path.parent / TIMING_FILE),
-        obstacle_poses=obstacle_pose_array(path, metadata[WORLD], found[OBSTACLE_POSES], poses),
-        sensing=sensing_log(path, metadata[WORLD], found[SENSING], poses),
+        obstacle_map=grid_array(poses[0].grid),
+        obstacle_poses=np.stack(motion) if motion else None,
+        sensing=sensing_log(head.world, sensing) if sensing else None,
     )
 
 
@@ -246,6 +344,11 @@ class Salvage:
     chunks: int = 0  # intact chunks
     end: str = "the end of the data section"  # where salvage stopped
     error: str = ""  # what stopped it there, if a record was cut or corrupt
+
+    def poses(self) -> int:
+        """The number of poses that survive."""
+        channels = {c.id for c in self.channels.values() if c.topic == POSES}
+        return sum(1 for message in self.messages if message.channel_id in channels)
 
     def decoded_metadata(self) -> dict[str, dict[str, Any]]:
         return {
@@ -295,16 +398,22 @@ def keep(found: Salvage, record: Any) -> None:
         found.messages.append(record)
 
 
-def salvaged_log(path: Path, found: Salvage) -> RunLog:
-    """The RunLog of a salvaged log: incomplete, `truncated at step K (salvaged K steps)`."""
+def salvaged(
+    path: Path, found: Salvage, topics: tuple[str, ...]
+) -> tuple[LogHead, Iterator[Stamped]]:
+    """A salvaged log's head (incomplete, `truncated at step K (salvaged K steps)`) and its
+    messages of `topics` in the order written."""
     factory = DecoderFactory()
     decoders: dict[int, Callable[[bytes], Any] | None] = {}
-    wanted = set(READ_TOPICS)
+    k = found.poses() - 1
+    if k < 0:
+        raise LogError(f"{path}: truncated before the first step: nothing to salvage")
+    status = {"status": INCOMPLETE, "reason": f"truncated at step {k} (salvaged {k} steps)"}
 
-    def messages() -> Iterator[tuple[str, Any]]:
+    def messages() -> Iterator[Stamped]:
         for message in found.messages:
             channel = found.channels.get(message.channel_id)
-            if channel is None or channel.topic not in wanted:
+            if channel is None or channel.topic not in topics:
                 continue
             if channel.id not in decoders:
                 schema = found.schemas.get(channel.schema_id)
@@ -312,21 +421,17 @@ def salvaged_log(path: Path, found: Salvage) -> RunLog:
             decode_message = decoders[channel.id]
             if decode_message is None:
                 raise LogError(f"{path}: {channel.topic} has no protobuf schema")
-            yield channel.topic, decode_message(message.data)
+            yield message.log_time, channel.topic, decode_message(message.data)
 
-    return run_log(path, found.decoded_metadata(), messages(), salvaged=found.end)
+    return log_head(path, found.decoded_metadata(), status), messages()
 
 
-def pose_arrays(messages: list[Any]) -> tuple[np.ndarray, np.ndarray]:
-    """PosesInFrame messages -> (K+1, m, 2) positions and (K+1, m) headings."""
+def pose_array(message: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A PosesInFrame message -> (m, 2) positions and (m,) headings."""
     flat = np.array(
-        [
-            (p.position.x, p.position.y, p.orientation.z, p.orientation.w)
-            for message in messages
-            for p in message.poses
-        ]
-    ).reshape(len(messages), -1, 4)
-    return flat[..., :2], 2.0 * np.arctan2(flat[..., 2], flat[..., 3])
+        [(p.position.x, p.position.y, p.orientation.z, p.orientation.w) for p in message.poses]
+    ).reshape(-1, 4)
+    return flat[:, :2], 2.0 * np.arctan2(flat[:, 2], flat[:, 3])
 
 
 def cost_arrays(
@@ -358,41 +463,14 @@ def decision_width(world: dict[str, Any]) -> int:
     return len(world["contour_angles"])
 
 
-def per_pose(path: Path, topic: str, messages: list[Any], poses: list[Any]) -> list[Any]:
-    """One message of `topic` per pose: they are written before their pose, so a log cut short
-    may hold one more (dropped). Raises LogError when a pose lacks its message."""
-    if len(messages) < len(poses):
-        raise LogError(f"{path}: {len(messages)} {topic} messages for {len(poses)} poses")
-    return messages[: len(poses)]
-
-
-def obstacle_pose_array(
-    path: Path, world: dict[str, Any], messages: list[Any], poses: list[Any]
-) -> np.ndarray | None:
-    """(K+1, n, 2) the obstacles' true centres per pose, when they move (None when static)."""
-    if WORLD_MOTION not in world:
-        return None
-    centres = [
-        (p.position.x, p.position.y)
-        for message in per_pose(path, OBSTACLE_POSES, messages, poses)
-        for p in message.poses
-    ]
-    return np.array(centres, dtype=float).reshape(len(poses), len(world["obstacle_weights"]), 2)
-
-
 def unpacked(data: bytes, m: int, n: int) -> np.ndarray:
     """Row-major packed bits (log contract: MASK_BIT_ORDER) -> (m, n) bool."""
     bits = np.unpackbits(np.frombuffer(data, np.uint8), count=m * n, bitorder=MASK_BIT_ORDER)
     return bits.reshape(m, n).astype(bool)
 
 
-def sensing_log(
-    path: Path, world: dict[str, Any], messages: list[Any], poses: list[Any]
-) -> SensingLog | None:
-    """troop.Sensing messages -> SensingLog (None when sensing is full)."""
-    if WORLD_SENSING not in world:
-        return None
-    messages = per_pose(path, SENSING, messages, poses)
+def sensing_log(world: dict[str, Any], messages: list[Any]) -> SensingLog:
+    """troop.Sensing messages, one per pose -> SensingLog."""
     m, n = world["n_vehicles"], len(world["obstacle_weights"])
     c = len(messages[0].estimates)
     estimates = np.array(  # (K+1, c, 3, n): x, y, width of each cost vehicle's obstacles

@@ -25,7 +25,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from pipelines.read import LogError, Salvage, each_run, finished, read_run, salvage
 from troop.atomic import write_atomically
-from troop.log_contract import INCOMPLETE, LOG_FILE, POSES, STATUS
+from troop.log_contract import INCOMPLETE, LOG_FILE, STATUS
 from troop.log_contract import RECOVERED_FILE as RECOVERED
 
 
@@ -57,17 +57,12 @@ def recover(path: Path, out: Path | None = None) -> str:
     if not out.parent.is_dir():
         raise LogError(f"{out.parent}: no such folder")
     found = salvage(log)
-    steps = poses(found) - 1
+    steps = found.poses() - 1
     if steps < 0:
         raise LogError(f"{log}: {kind.split()[0]} before the first step: nothing to recover")
     reason = f"{kind} step {steps} (salvaged {steps} steps)"
     write_new(out, lambda file: write_salvage(file, found, steps, reason))
     return f"{log}: {reason}; wrote {out}"
-
-
-def poses(found: Salvage) -> int:
-    channels = {c.id for c in found.channels.values() if c.topic == POSES}
-    return sum(1 for message in found.messages if message.channel_id in channels)
 
 
 def write_salvage(file: IO[bytes], found: Salvage, steps: int, reason: str) -> None:

@@ -14,7 +14,7 @@ import pytest
 from support.hand_log import NO_OBSTACLES, hand_scenario, moving, write_log
 from support.mcap_log import read_log
 
-from pipelines import metrics as metrics_module
+from pipelines import vehicle_metrics
 from pipelines.metrics import StuckRule, metrics
 from pipelines.read import read_run
 from troop.config.schema import SensingConfig, SensingMemory
@@ -148,12 +148,12 @@ def test_stuck_without_a_goal_tolerance_is_no_progress_while_away(tmp_path: Path
     assert summary["stuck"] == 2 and summary["arrived"] == 0
 
 
-def test_clearance_in_blocks_of_poses_equals_all_poses_at_once(
+def test_clearance_in_blocks_of_vehicles_equals_all_vehicles_at_once(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     rng = np.random.default_rng(3)
-    positions, centres = rng.normal(0, 5, (23, 4, 2)), rng.normal(0, 5, (23, 3, 2))
+    positions, centres = rng.normal(0, 5, (23, 2)), rng.normal(0, 5, (3, 2))
     widths = rng.uniform(1, 2, 3)
-    whole = metrics_module.nearest_core(positions, centres, widths)
-    monkeypatch.setattr(metrics_module, "CLEARANCE_GAPS", 25)  # two poses (24 gaps) a block
-    np.testing.assert_array_equal(metrics_module.clearance(positions, centres, widths), whole)
+    whole = (np.linalg.norm(positions[:, None] - centres, axis=-1) / widths).min(axis=-1)
+    monkeypatch.setattr(vehicle_metrics, "CLEARANCE_GAPS", 7)  # two vehicles (6 gaps) a block
+    np.testing.assert_array_equal(vehicle_metrics.clearance(positions, centres, widths), whole)
