@@ -72,7 +72,9 @@ class VehicleTally:
         self.reach = None if self.tolerance is not None else step_reach(head)
         self.window: deque[np.ndarray] = deque(maxlen=rule.window + 1)  # the last distances
         self.poses = 0
+        self.previous: LoggedPose | None = None
         m, n = len(self.targets), len(self.widths)
+        self.start = self.distance = np.zeros(m)  # distances to the goal at poses 0 and k
         self.arrival = np.full(m, -1)  # first pose within tolerance
         self.path = np.zeros(m)
         self.turn = np.zeros(m)  # |heading change| summed over the steps before arrival
@@ -90,7 +92,7 @@ class VehicleTally:
         """Take pose k = self.poses."""
         p, k, w = pose.positions, self.poses, self.head.world
         distance = np.linalg.norm(p - self.targets, axis=-1)
-        if k == 0:
+        if self.previous is None:
             self.start = distance
         else:
             self.path += np.linalg.norm(p - self.previous.positions, axis=-1)

@@ -343,6 +343,8 @@ class RecordConfig:
     costs: CostsConfig
     map_cells: int = field(metadata=rules(at_least(2), at_most(4000)))  # map cells per side
     block_steps: int = field(metadata=rules(at_least(1), counted))  # .rrd columns of steps
+    every: int | None = field(metadata=rules(optional(at_least(1)), optional(counted)))  # .rrd:
+    # vehicles' poses at every k-th step (null: derived from the troop's size, `rerun.scale`)
     viewer: Viewer  # also stream the Rerun recording to a live viewer
     viewer_url: str  # for viewer=connect
 
@@ -360,13 +362,16 @@ def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     """The resolved config as logged and digested: options added after the first logs are left
     out while they are off, so that a run that does not use them keeps its bytes (run.mcap,
     digests, recording ids). Off: `sensing` at full knowledge, obstacles static, no escape,
-    float64 precision."""
+    float64 precision, the .rrd's `record.every` derived (null)."""
     logged = dict(resolved)
     planner = logged.get("planner")
     if isinstance(planner, dict):
         off = {"escape"} if escape_off(planner.get("escape")) else set()
         off |= {"precision"} if planner.get("precision") == Precision.float64.value else set()
         logged["planner"] = {k: v for k, v in planner.items() if k not in off}
+    record = logged.get("record")
+    if isinstance(record, dict) and record.get("every") is None:
+        logged["record"] = {k: v for k, v in record.items() if k != "every"}
     sensing = logged.get("sensing")
     if isinstance(sensing, dict) and knows_everything(
         sensing.get("range"), sensing.get("neighbour_range"), sensing.get("position_noise")

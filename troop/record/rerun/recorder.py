@@ -1,8 +1,9 @@
 """`run.rrd`: the run as a Rerun recording with a default blueprint (the paper's Figs. 6-9).
 
 Timelines `step` (k) and `sim_time` (k dt). Static entities are logged once at the start
-(`static`), the rest is sent as columns, `block_steps` steps at a time; poses for every vehicle,
-costs for the header's `cost_vehicles` only.
+(`static`), the rest is sent as columns, `block_steps` steps at a time; poses for every vehicle
+(a large troop's at every k-th step, trails of some: `scale`), costs for the header's
+`cost_vehicles` only, at every step.
 
   /world                       flips y (2-D views draw y down): the space of the map view
   /world/map                   M_p (eq. 12) as a colour-mapped depth image in world units
@@ -10,7 +11,8 @@ costs for the header's `cost_vehicles` only.
   /world/obstacles             centres labelled with c_i and v_i; /width and /core circles
   /world/goals                 goal points; /tolerance circles around each vehicle's target
   /world/vehicles              positions at step k, coloured by group; /heading arrows
-  /world/trails                one segment per vehicle per step (drawn from the start to the cursor)
+  /world/trails                one segment per trailed vehicle per drawn step (from the start to
+                               the cursor)
   /world/contour/{i}           vehicle i's N contour points coloured by composite cost (Step 5);
                                the chosen one larger, with an arrow /chosen to it
   /world/decision/{i}/{name}   a planner without a contour: its decision's arrows (`decision`)
@@ -46,6 +48,7 @@ from troop.record.rerun.decision import chosen_values, decision_arrows
 from troop.record.rerun.known import KnownLayer
 from troop.record.rerun.layer import Layer, Send
 from troop.record.rerun.moving import MovingLayer
+from troop.record.rerun.scale import pose_every, trailed
 from troop.record.rerun.sensing import RangeLayer
 from troop.record.rerun.sinks import sinks
 from troop.record.rerun.static import log_cost_styles, log_status, log_styles, log_world
@@ -90,13 +93,16 @@ class RerunRecorder:
         self.path = path
         self.block_steps = max(record.block_steps, 1)
         self.pending: list[PendingStep] = []
-        self.previous: PendingStep | None = None  # the last step sent (for trails and arrivals)
+        self.previous: PendingStep | None = None  # the last step sent (for arrivals)
+        self.trail_end: np.ndarray | None = None  # (t, 2) the trailed vehicles' last drawn pose
         self.layers: list[Layer] = []  # the optional parts (`optional_layers`), from start on
 
     def start(self, header: RunHeader) -> None:
         """Open the file and/or the viewer (UserError if a viewer cannot be reached) and log the
         static content."""
         self.header = header
+        self.every = pose_every(self.settings.every, header.scenario.n_vehicles)
+        self.trailed = trailed(header.scenario.n_vehicles)
         self.contour = header.contour
         if self.contour is not None:
             self.directions = unit_vectors(self.contour.angles)  # (N, 2)
@@ -142,7 +148,7 @@ class RerunRecorder:
     def close(self, outcome: RunOutcome) -> None:
         """Send what is pending and the final status, then finish the file and the stream."""
         try:
-            self.send_block()
+            self.send_block(final=True)
             log_status(self.stream, self.header, outcome)
             self.stream.flush(timeout_sec=FLUSH_SECONDS)
         except RuntimeError as error:  # a live viewer that went away: the file is still finished
@@ -150,15 +156,20 @@ class RerunRecorder:
         finally:
             self.stream.disconnect()
 
-    def send_block(self) -> None:
-        """Send the pending steps: one block of columns per entity."""
+    def send_block(self, final: bool = False) -> None:
+        """Send the pending steps: one block of columns per entity (the vehicles at the drawn
+        steps: every `every`-th, and the final pose)."""
         block, self.pending = self.pending, []
         if not block:
             return
         steps = np.array([p.step for p in block])
         positions = np.stack([p.positions for p in block]).astype(np.float32)  # (s, m, 2)
-        self.send_vehicles(steps, positions, np.stack([p.headings for p in block]))
-        self.send_trails(steps, positions)
+        drawn = steps % self.every == 0
+        drawn[-1] |= final
+        if drawn.any():
+            headings = np.stack([p.headings for p in block])[drawn]
+            self.send_vehicles(steps[drawn], positions[drawn], headings)
+            self.send_trails(steps[drawn], positions[drawn][:, self.trailed])
         self.send_separation(steps, np.array([p.min_separation for p in block]))
         arrived = np.stack([p.arrived for p in block])
         self.send_arrivals(steps, arrived)
@@ -194,9 +205,10 @@ class RerunRecorder:
         self.send("/world/vehicles/heading", steps, list(heading))
 
     def send_trails(self, steps: np.ndarray, positions: np.ndarray) -> None:
-        """At step k one segment per vehicle from pose k-1 to pose k (none at k = 0)."""
-        before = None if self.previous is None else self.previous.positions
-        trails = trail_column(before, steps, positions)
+        """At each drawn step one segment per trailed vehicle from its last drawn pose (none at
+        the first). positions (s, t, 2)."""
+        trails = trail_column(self.trail_end, steps, positions)
+        self.trail_end = positions[-1]
         if trails is not None:
             self.send("/world/trails", trails[0], [trails[1]])
 

@@ -1,0 +1,65 @@
+"""A large troop's run.rrd (`troop.record.rerun.scale`): the vehicles at every k-th step and the
+final pose, trails of every j-th vehicle joining the drawn poses, cost vectors at every step;
+`record.every` is logged only when it is set."""
+
+from __future__ import annotations
+
+from itertools import pairwise
+
+import numpy as np
+import pytest
+from support.rrd import read, read_bars, read_points, verify
+from support.runs import Run, composed, record
+
+from troop.config.schema import without_options_off
+from troop.errors import UserError
+from troop.log_contract import RECORDING_FILE
+from troop.record.rerun.scale import pose_every, stride, trailed
+
+
+@pytest.fixture(scope="module")
+def every_3(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    """two_groups seed 3 to the end (220 steps), the vehicles drawn every 3rd step, blocks of 7."""
+    config, resolved = composed("seed=3", "record.every=3", "record.block_steps=7")
+    return record(config, resolved, tmp_path_factory.mktemp("every"), rrd=True)
+
+
+def test_troops_up_to_a_thousand_keep_every_step_and_every_trail() -> None:
+    assert [stride(m) for m in (1, 4, 1000, 1001, 10000, 10001)] == [1, 1, 1, 2, 10, 11]
+    assert pose_every(None, 4) == 1 and pose_every(None, 10000) == 10
+    assert pose_every(3, 10000) == 3  # record.every, when set, whatever the troop
+    assert trailed(4).tolist() == [0, 1, 2, 3]
+    assert trailed(10000).tolist() == list(range(0, 10000, 10))
+
+
+def test_the_vehicles_every_kth_step_and_at_the_final_pose(every_3: Run) -> None:
+    assert every_3.folder is not None
+    path = every_3.folder / RECORDING_FILE
+    verify(path)
+    K = every_3.tally.steps
+    assert K == 220
+    drawn = [*range(0, K + 1, 3), K]  # 220 is not a multiple of 3: the final pose too
+    fed = every_3.kept.positions.astype(np.float32)
+    steps, positions = read_points(path, "/world/vehicles", "Points2D:positions")
+    assert steps.tolist() == drawn
+    np.testing.assert_array_equal(positions, fed[drawn])
+    trail_steps, strips = read(path, "/world/trails", "LineStrips2D:strips")
+    assert trail_steps.tolist() == drawn[1:]
+    for row, (before, k) in enumerate(pairwise(drawn)):
+        segments = np.array(strips[row].as_py(), dtype=np.float32)  # (m, 2, 2)
+        np.testing.assert_array_equal(segments[:, 0], fed[before])
+        np.testing.assert_array_equal(segments[:, 1], fed[k])
+    bar_steps, _ = read_bars(path, "/costs/0/composite")
+    assert bar_steps.tolist() == list(range(K))  # the cost vectors at every step
+
+
+def test_record_every_is_logged_only_when_set() -> None:
+    _, derived = composed("seed=3")
+    _, every = composed("seed=3", "record.every=3")
+    assert "every" not in without_options_off(derived)["record"]
+    assert without_options_off(every)["record"]["every"] == 3
+
+
+def test_a_bad_every_is_refused() -> None:
+    with pytest.raises(UserError, match=r"record\.every"):
+        composed("record.every=0")
