@@ -3,8 +3,9 @@
 Every large array of a run grows with a product of config values: the planner's (vehicles x
 directions) cost arrays, the (vehicles x obstacles) pairs it scores, the sensing's memory of
 (vehicles or 1) x obstacles x D estimates, the moving obstacles' (steps x obstacles x D) track,
-the obstacle map's (cells^2 x obstacles) peaks, the Rerun recorder's blocks of cost vectors and
-the metrics stage's read of the whole log. `estimate` adds them up, each term named after the
+the obstacle map's (cells^2 x obstacles) peaks, the Rerun recorder's blocks of poses and cost
+vectors and the metrics stage's per-vehicle tallies (it streams the log: nothing grows with the
+steps). `estimate` adds them up, each term named after the
 key that drives it; `check_memory` refuses a run whose estimate exceeds the memory available
 (MemAvailable, or the cgroup's limit when lower), naming the largest term's key. The factors
 are measured peaks (README, "Bounds"), rounded up: the estimate errs high.
@@ -44,11 +45,14 @@ DIMENSIONS = 2  # D of the configured worlds
 PER_MAP_PEAK = 128  # obstacle map: a (cell, obstacle) peak while the map is sampled
 PER_MAP_CELL = 64  # obstacle map: the grid, the field, its image
 PER_RECORDED_VEHICLE = 256 * 2**10  # Rerun: the entities and views of a cost vehicle
-PER_BUFFERED_VALUE = 8  # Rerun: a cost value held until its block is sent (float32, copied)
-PER_LOGGED_VALUE = 16  # metrics: a logged cost value read back (float32, decoded)
-PER_LOGGED_POSE = 64  # metrics: a logged pose read back
-PER_SENSED_PAIR = 4  # metrics: a (vehicle, obstacle) entry of the two sensing masks, stacked
-PER_ESTIMATE = 48  # metrics: a cost vehicle's estimate of an obstacle (x, y, width) read back
+PER_BUFFERED_VALUE = 20  # Rerun: a cost value held until its block is sent (float32, copied),
+# its bar chart's Arrow copy and a contour point's position, colour and radius
+PER_BUFFERED_POSE = 64  # Rerun: a vehicle's pose held until its block is sent, and its columns
+PER_TALLIED_VEHICLE = 8 * 2**10  # metrics: a vehicle's tallies, its last 101 distances (the
+# stuck window), its decoded pose and its row of the table (about 4 KB measured)
+SENSING_LAYERS = 32 * 2**20  # Rerun: the sensing layers and the known maps (25 to 30 MB
+# measured at 1000 vehicles and 40 obstacles, whatever block_steps)
+PER_SENSED_PAIR = 16  # metrics: a (vehicle, obstacle) first sighting and this pose's two masks
 
 
 @dataclass(frozen=True)
@@ -110,34 +114,29 @@ def estimate(config: Config) -> list[Term]:
     terms += world_terms(config, vehicles, obstacles)
     values = c * directions * 4  # goal, obstacle, neighbour, composite
     if record.rrd or record.viewer is not Viewer.none:
-        block = min(record.block_steps, scenario.max_steps)
-        terms.append(
-            Term(
-                f"Rerun: {c} cost vehicles x {directions} directions, blocks of {block} steps",
-                c * PER_RECORDED_VEHICLE + block * values * PER_BUFFERED_VALUE,
-                (recorded, sampled, ("record.block_steps", block)),
-            )
-        )
-    if record.mcap and record.metrics:
-        steps = ("scenario.max_steps", scenario.max_steps)
+        block = ("record.block_steps", min(record.block_steps, scenario.max_steps))
         terms += [
             Term(
-                f"metrics: {c} cost vehicles x {directions} directions x {steps[1]} steps",
-                steps[1] * values * PER_LOGGED_VALUE,
-                (steps, recorded, sampled),
+                f"Rerun: {c} cost vehicles x {directions} directions, blocks of {block[1]} steps",
+                c * PER_RECORDED_VEHICLE + block[1] * values * PER_BUFFERED_VALUE,
+                (recorded, sampled, block),
             ),
             Term(
-                f"metrics: {m} poses x {steps[1]} steps",
-                steps[1] * m * PER_LOGGED_POSE,
-                (steps, vehicles),
+                f"Rerun: {m} poses, blocks of {block[1]} steps",
+                block[1] * m * PER_BUFFERED_POSE,
+                (vehicles, block),
             ),
         ]
         if not config.sensing.full:
+            terms.append(Term("Rerun: what the troop senses", SENSING_LAYERS, (("sensing", 1),)))
+    if record.mcap and record.metrics:
+        terms.append(Term(f"metrics: {m} vehicles", m * PER_TALLIED_VEHICLE, (vehicles,)))
+        if not config.sensing.full:
             terms.append(
                 Term(
-                    f"metrics: {m} vehicles sensing {n} obstacles x {steps[1]} steps",
-                    steps[1] * n * (m * PER_SENSED_PAIR + c * PER_ESTIMATE),
-                    (steps, vehicles, obstacles),
+                    f"metrics: {m} vehicles sensing {n} obstacles",
+                    m * n * PER_SENSED_PAIR,
+                    (vehicles, obstacles),
                 )
             )
     return sorted(terms, key=lambda term: term.bytes, reverse=True)

@@ -31,7 +31,7 @@ def test_the_shipped_scenarios_fit_in_two_gigabytes(
         (("scenario=swarm", "scenario.layout.n_vehicles=100000000"), "scenario.layout.n_vehicles"),
         (("record.map_cells=4000",), "record.map_cells"),
         (("scenario.obstacles.count=100000",), "scenario.obstacles.count"),
-        (("scenario.max_steps=100000000",), "scenario.max_steps"),
+        (("scenario=moving", "scenario.max_steps=100000000"), "scenario.max_steps"),
         (
             ("scenario=swarm", "record.costs.vehicles=all", "scenario.layout.n_vehicles=200000"),
             "record.costs.vehicles",
@@ -49,23 +49,22 @@ def test_the_largest_term_names_the_key_to_lower(
 
 def test_the_estimate_errs_high_on_a_measured_run(compose_config: Callable[..., Config]) -> None:
     """Measured peak RSS (README, Bounds): two_groups with 800000 directions and 5 steps peaked
-    at 1.4 GB; a 2000 x 2000 map at 4.1 GB."""
+    at 1.4 GB; a 2000 x 2000 map at 3.9 GB to 4.1 GB."""
     directions = compose_config("planner.n_directions=800000", "scenario.max_steps=5")
     assert BASE + sum(t.bytes for t in estimate(directions)) > 1.4 * GB
     big_map = compose_config("record.map_cells=2000", "scenario.max_steps=5")
     assert BASE + sum(t.bytes for t in estimate(big_map)) > 4.1 * GB
 
 
-def test_the_sensing_masks_the_metrics_read_are_counted(
+def test_the_sensing_the_recorders_hold_is_counted(
     compose_config: Callable[..., Config],
 ) -> None:
-    """Measured: the metrics of a swarm of 1000 vehicles sensing 40 obstacles over 300 steps
-    peaked 45 MB above the same run's with full knowledge (3.8 bytes a vehicle, obstacle and
-    step)."""
+    """Measured: a swarm of 1000 vehicles sensing 40 obstacles over 300 steps peaked 30 MB
+    above the same run with full knowledge (0.40 GB against 0.37 GB, README Bounds)."""
     overrides = ("scenario=swarm", "scenario.max_steps=300", "scenario.obstacles.count=40")
     full = sum(t.bytes for t in estimate(compose_config(*overrides)))
     sensed = sum(t.bytes for t in estimate(compose_config(*overrides, "sensing=local")))
-    assert sensed - full > 45 * 2**20
+    assert sensed - full > 30 * 2**20
 
 
 def test_force_runs_it_anyway(
