@@ -19,8 +19,9 @@ from troop.record.rerun.scale import pose_every, stride, trailed
 
 @pytest.fixture(scope="module")
 def every_3(tmp_path_factory: pytest.TempPathFactory) -> Run:
-    """two_groups seed 3 to the end (220 steps), the vehicles drawn every 3rd step, blocks of 7."""
-    config, resolved = composed("seed=3", "record.every=3", "record.block_steps=7")
+    """two_groups seed 3 to the end (220 steps), the vehicles drawn every 3rd step, blocks of 13:
+    K+1 = 221 = 17 x 13, so the final pose (not a 3rd) is sent with a full block, before close."""
+    config, resolved = composed("seed=3", "record.every=3", "record.block_steps=13")
     return record(config, resolved, tmp_path_factory.mktemp("every"), rrd=True)
 
 

@@ -148,7 +148,9 @@ class RerunRecorder:
     def close(self, outcome: RunOutcome) -> None:
         """Send what is pending and the final status, then finish the file and the stream."""
         try:
-            self.send_block(final=True)
+            self.send_block()
+            if self.previous is not None and self.previous.step % self.every:
+                self.draw([self.previous])  # the final pose, whatever `every` says
             log_status(self.stream, self.header, outcome)
             self.stream.flush(timeout_sec=FLUSH_SECONDS)
         except RuntimeError as error:  # a live viewer that went away: the file is still finished
@@ -156,20 +158,15 @@ class RerunRecorder:
         finally:
             self.stream.disconnect()
 
-    def send_block(self, final: bool = False) -> None:
-        """Send the pending steps: one block of columns per entity (the vehicles at the drawn
-        steps: every `every`-th, and the final pose)."""
+    def send_block(self) -> None:
+        """Send the pending steps: one block of columns per entity (the vehicles at the steps
+        drawn, every `every`-th)."""
         block, self.pending = self.pending, []
         if not block:
             return
         steps = np.array([p.step for p in block])
         positions = np.stack([p.positions for p in block]).astype(np.float32)  # (s, m, 2)
-        drawn = steps % self.every == 0
-        drawn[-1] |= final
-        if drawn.any():
-            headings = np.stack([p.headings for p in block])[drawn]
-            self.send_vehicles(steps[drawn], positions[drawn], headings)
-            self.send_trails(steps[drawn], positions[drawn][:, self.trailed])
+        self.draw([p for p in block if p.step % self.every == 0])
         self.send_separation(steps, np.array([p.min_separation for p in block]))
         arrived = np.stack([p.arrived for p in block])
         self.send_arrivals(steps, arrived)
@@ -185,6 +182,15 @@ class RerunRecorder:
         for layer in self.layers:
             layer.send_block(steps, positions)
         self.previous = block[-1]
+
+    def draw(self, shown: list[PendingStep]) -> None:
+        """The vehicles and the trails at the steps of `shown`."""
+        if not shown:
+            return
+        steps = np.array([p.step for p in shown])
+        positions = np.stack([p.positions for p in shown]).astype(np.float32)  # (s, m, 2)
+        self.send_vehicles(steps, positions, np.stack([p.headings for p in shown]))
+        self.send_trails(steps, positions[:, self.trailed])
 
     def send(self, entity: str, steps: np.ndarray, columns: list[rr.ComponentColumn]) -> None:
         times = [
