@@ -1,4 +1,6 @@
 """Read a run's log (`run.mcap`) into numpy arrays: the one place pipelines decode MCAP.
+`log_stream` hands out one pose at a time (the metrics stage: memory bounded whatever the
+length of the log), `read_run` the whole log at once (the figures).
 
 Messages are decoded with the schemas stored in the file itself, so this module needs neither the
 simulator nor its message classes. A missing, truncated or foreign file raises `LogError` with a
@@ -335,20 +337,31 @@ def run_log(head: LogHead, poses: list[LoggedPose]) -> RunLog:
 @dataclass
 class Salvage:
     """What survives of a log without its end: every record before the first one cut or corrupt
-    (a chunk counts whole, checked against its CRC), in the order written."""
+    (a chunk counts whole, checked against its CRC), in the order written. Its messages are
+    counted, not kept: `messages` reads them again, one chunk at a time."""
 
+    path: Path
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     metadata: list[Metadata] = field(default_factory=list)
-    messages: list[Message] = field(default_factory=list)
+    intact: int = 0  # messages
+    pose_count: int = 0  # of them, on the poses' topic
     chunks: int = 0  # intact chunks
     end: str = "the end of the data section"  # where salvage stopped
-    error: str = ""  # what stopped it there, if a record was cut or corrupt
 
     def poses(self) -> int:
         """The number of poses that survive."""
-        channels = {c.id for c in self.channels.values() if c.topic == POSES}
-        return sum(1 for message in self.messages if message.channel_id in channels)
+        return self.pose_count
+
+    def messages(self) -> Iterator[Message]:
+        """The intact messages in the order written, read again from the file."""
+        left = self.intact
+        for record in intact_records(Salvage(self.path)):
+            if left == 0:
+                return
+            if isinstance(record, Message):
+                left -= 1
+                yield record
 
     def decoded_metadata(self) -> dict[str, dict[str, Any]]:
         return {
@@ -360,24 +373,9 @@ class Salvage:
 def salvage(path: Path) -> Salvage:
     """Read a log without its footer record by record, as `mcap recover` does, until a record
     is cut off or corrupt. Raises LogError when nothing of a troop run survives."""
-    found = Salvage()
-    with path.open("rb") as file:
-        records = StreamReader(file, emit_chunks=True, record_size_limit=path.stat().st_size)
-        try:
-            for record in records.records:
-                if isinstance(record, Chunk):
-                    inner = breakup_chunk(record, validate_crc=True)
-                    found.chunks += 1
-                    for item in inner:
-                        keep(found, item)
-                elif isinstance(record, DataEnd | Footer):
-                    break  # the data section is whole: nothing was lost but the summary
-                else:
-                    keep(found, record)
-        except Exception as error:  # a record cut off or corrupt: what came before stays
-            found.end = (
-                f"a cut or corrupt record after chunk {found.chunks} ({type(error).__name__})"
-            )
+    found = Salvage(path)
+    for record in intact_records(found):
+        keep(found, record)
     if not any(record.name == WORLD for record in found.metadata):
         kind = "corrupt" if finished(path) else "truncated (no footer)"
         raise LogError(
@@ -385,6 +383,28 @@ def salvage(path: Path) -> Salvage:
             "the first cut or corrupt record)"
         )
     return found
+
+
+def intact_records(found: Salvage) -> Iterator[Any]:
+    """The records of `found.path` (a chunk's one by one) up to the first cut or corrupt one;
+    counts the intact chunks in `found` and says there where it stopped."""
+    with found.path.open("rb") as file:
+        size = found.path.stat().st_size
+        records = StreamReader(file, emit_chunks=True, record_size_limit=size)
+        try:
+            for record in records.records:
+                if isinstance(record, Chunk):
+                    inner = breakup_chunk(record, validate_crc=True)
+                    found.chunks += 1
+                    yield from inner
+                elif isinstance(record, DataEnd | Footer):
+                    return  # the data section is whole: nothing was lost but the summary
+                else:
+                    yield record
+        except Exception as error:  # a record cut off or corrupt: what came before stays
+            found.end = (
+                f"a cut or corrupt record after chunk {found.chunks} ({type(error).__name__})"
+            )
 
 
 def keep(found: Salvage, record: Any) -> None:
@@ -395,7 +415,9 @@ def keep(found: Salvage, record: Any) -> None:
     elif isinstance(record, Metadata):
         found.metadata.append(record)
     elif isinstance(record, Message):
-        found.messages.append(record)
+        found.intact += 1
+        channel = found.channels.get(record.channel_id)
+        found.pose_count += channel is not None and channel.topic == POSES
 
 
 def salvaged(
@@ -411,7 +433,7 @@ def salvaged(
     status = {"status": INCOMPLETE, "reason": f"truncated at step {k} (salvaged {k} steps)"}
 
     def messages() -> Iterator[Stamped]:
-        for message in found.messages:
+        for message in found.messages():
             channel = found.channels.get(message.channel_id)
             if channel is None or channel.topic not in topics:
                 continue

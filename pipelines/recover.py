@@ -86,7 +86,7 @@ def write_salvage(file: IO[bytes], found: Salvage, steps: int, reason: str) -> N
     for record in found.metadata:
         if record.name != STATUS:
             writer.add_metadata(record.name, dict(record.metadata))
-    for message in found.messages:
+    for message in found.messages():
         if message.channel_id in channels:
             writer.add_message(
                 channels[message.channel_id],

@@ -6,9 +6,11 @@ import tracemalloc
 from pathlib import Path
 
 import numpy as np
+import pytest
 from support.hand_log import NO_OBSTACLES, hand_scenario, write_log
 
 from pipelines.metrics import metrics
+from troop.log_contract import LOG_FILE
 
 VEHICLES = 40
 
@@ -31,9 +33,19 @@ def drifting_log(folder: Path, steps: int) -> Path:
     return write_log(folder, hand_scenario(starts, targets, NO_OBSTACLES), starts + drift)
 
 
+def without_its_end(folder: Path) -> Path:
+    """The log as a killed run leaves it: no closing magic (salvaged, every chunk intact)."""
+    log = folder / LOG_FILE
+    log.write_bytes(log.read_bytes()[:-8])
+    return folder
+
+
+@pytest.mark.parametrize("cut", [False, True], ids=["finished", "salvaged"])
 def test_a_log_twenty_times_longer_needs_far_less_than_twenty_times_the_memory(
-    tmp_path: Path,
+    tmp_path: Path, cut: bool
 ) -> None:
-    short = peak_of_metrics(drifting_log(tmp_path / "short", 100))
-    long = peak_of_metrics(drifting_log(tmp_path / "long", 2000))
-    assert long < 1.5 * short, (short, long)  # read whole: 9 x at 20 x the steps
+    logs = [drifting_log(tmp_path / "short", 100), drifting_log(tmp_path / "long", 2000)]
+    short, long = (peak_of_metrics(without_its_end(f) if cut else f) for f in logs)
+    # what grows is one chunk of the log (about 1 MiB of records, decompressed and split: the
+    # short log fills a tenth of one), the same at any length; read whole, it was 9 x
+    assert long < 2 * short, (short, long)
