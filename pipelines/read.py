@@ -170,8 +170,8 @@ def log_stream(
 ) -> Iterator[tuple[LogHead, Iterator[LoggedPose]]]:
     """The log at `path` (a run.mcap, or a run folder holding one): its head, and its poses one
     at a time in order (`topics`: the messages to decode beside the poses), the file open for
-    the block. Memory stays that of a pose, whatever the length of the log (a log cut short is
-    salvaged first, its records held undecoded). Raises LogError, also while iterating."""
+    the block. Memory stays that of a chunk of the log, whatever its length (a log cut short is
+    salvaged in two passes over the file). Raises LogError, also while iterating."""
     path = Path(path)
     if path.is_dir():
         path = path / LOG_FILE
