@@ -1,0 +1,365 @@
+"""Many worlds in one simulation: runs of one config that differ only in their seed.
+
+W worlds of m vehicles each are one flattened troop of R = W m rows (world w's vehicles at
+rows w m .. w m + m - 1): every step scores all worlds' contours, moves and separates them with
+the same numpy calls. Each world keeps its own random streams (its perturbation draws, in the
+single run's shapes and order, only while it runs) and leaves the batch when it ends (all
+arrived or max_steps), so every world yields exactly the StepRecords `troop.core.loop.simulate`
+yields for it alone (`batchable` says which runs this holds for).
+
+Bit-identity: a row of an M >= 2 matmul is the same whatever M, but a 1-row matmul takes
+another BLAS path; each kernel call therefore holds whole worlds, and a world with a single
+peak row gets a call of its own, as its run alone does (`peaks_by_world`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from troop.config.schema import (
+    ClampAt,
+    Config,
+    ContourPlannerConfig,
+    EscapeStrategy,
+    ObstacleCombine,
+)
+from troop.core.behaviour import draw_perturbation, safe_distance_shift
+from troop.core.geometry import unit_vectors
+from troop.core.loop import clamp_at, initial_state
+from troop.core.peaks import BLOCK_VALUES, peaks_on_contour
+from troop.core.planners.base import CostTerms, Planner
+from troop.core.planners.contour import (
+    ContourPlanner,
+    contour_angles,
+    goal_cost,
+    neighbour_pairs,
+)
+from troop.core.proximity import Proximity
+from troop.core.scenario import Scenario
+from troop.core.sensing import Perception, close_pairs, exact
+from troop.core.state import StepRecord, TroopState
+
+
+def batchable(config: Config, scenario: Scenario, planner: Planner) -> bool:
+    """Whether a run of `config` steps here exactly as alone: the contour planner with at
+    least two vehicles (no 1-row goal matmul), full knowledge of static obstacles, no escape,
+    and every kernel call of its run alone one block (peaks_on_contour)."""
+    if type(planner) is not ContourPlanner or not config.sensing.full:
+        return False
+    if config.planner.escape.strategy is not EscapeStrategy.none or scenario.world.moving:
+        return False
+    m, rows = scenario.n_vehicles, BLOCK_VALUES // planner.config.n_directions
+    return m >= 2 and m * max(len(scenario.world.obstacles), m - 1) <= rows
+
+
+@dataclass(frozen=True)
+class Batch:
+    """The worlds still running and their troops, rows world-major: (R, ...) arrays."""
+
+    worlds: np.ndarray  # (W,) index of each live world in the scenarios given
+    m: int  # vehicles per world
+    state: TroopState  # (R, ...) every live world's troop at this pose
+    targets: np.ndarray  # (R, D)
+    steps: np.ndarray  # (R,) lambda_i
+    lower: np.ndarray  # (R, D) each row's workspace
+    upper: np.ndarray
+    centres: np.ndarray  # (R, n, D) each row's world's obstacles
+    widths: np.ndarray  # (R, n)
+    weights: np.ndarray  # (R, n)
+
+    def labels(self) -> np.ndarray:
+        """(R,) each row's live world, 0 .. W-1."""
+        return np.repeat(np.arange(len(self.worlds)), self.m)
+
+    def proximity(self) -> Proximity:
+        """The pair searches over this pose, never across worlds."""
+        return Proximity(self.state.positions, self.labels())
+
+    def rows(self, w: int) -> slice:
+        """The rows of the w-th live world."""
+        return slice(w * self.m, (w + 1) * self.m)
+
+    def keep(self, kept: np.ndarray) -> Batch:
+        """Only the live worlds where `kept` (W,) is True."""
+        rows = np.repeat(kept, self.m)
+        s = self.state
+        state = TroopState(
+            s.positions[rows],
+            s.displacement[rows],
+            s.headings[rows],
+            s.arrived[rows],
+            s.arrival_step[rows],
+        )
+        return Batch(
+            self.worlds[kept],
+            self.m,
+            state,
+            *(a[rows] for a in (self.targets, self.steps, self.lower, self.upper)),
+            *(a[rows] for a in (self.centres, self.widths, self.weights)),
+        )
+
+
+def start_batch(scenarios: Sequence[Scenario]) -> Batch:
+    """Pose 0 of every world (`initial_state`, world by world)."""
+    m = scenarios[0].n_vehicles
+    states = [initial_state(s) for s in scenarios]
+    state = TroopState(
+        *(np.concatenate([getattr(s, f) for s in states]) for f in TroopState.__dataclass_fields__)
+    )
+
+    def rows(values: Sequence[np.ndarray]) -> np.ndarray:
+        return np.concatenate([np.broadcast_to(v, (m, *v.shape)) for v in values])
+
+    worlds = [s.world for s in scenarios]
+    return Batch(
+        np.arange(len(scenarios)),
+        m,
+        state,
+        np.concatenate([s.targets for s in scenarios]),
+        np.concatenate([s.steps for s in scenarios]),
+        rows([w.workspace.lower for w in worlds]),
+        rows([w.workspace.upper for w in worlds]),
+        rows([w.obstacles.centres for w in worlds]),
+        rows([w.obstacles.widths for w in worlds]),
+        rows([w.obstacles.weights for w in worlds]),
+    )
+
+
+def world_chunks(counts: np.ndarray, limit: int) -> list[tuple[int, int]]:
+    """(W,) peak rows per world -> [(first, end)] runs of whole worlds, each with at most
+    `limit` rows (or one world), a world of a single row alone, worlds without rows left out."""
+    chunks: list[tuple[int, int]] = []
+    first, total = 0, 0
+    for w, count in enumerate(counts.tolist()):
+        if total and (count == 1 or total == 1 or total + count > limit):
+            chunks.append((first, w))
+            first, total = w, 0
+        if count == 0 and total == 0:
+            first = w + 1
+        total += count
+    if total:
+        chunks.append((first, len(counts)))
+    return chunks
+
+
+def peaks_by_world(
+    positions: np.ndarray,
+    m: int,
+    directions: np.ndarray,
+    radius: float,
+    owner: np.ndarray,
+    peaks: np.ndarray,
+    widths: np.ndarray,
+    weights: np.ndarray,
+    combine: ObstacleCombine,
+    dtype: type = np.float64,
+) -> np.ndarray:
+    """`peaks_on_contour` over a flattened troop (owner (K,) sorted rows), in calls of whole
+    worlds that never take a 1-row matmul unless a world's own call would -> (R, N)."""
+    cost = np.zeros((len(positions), len(directions)))
+    counts = np.bincount(owner // m, minlength=len(positions) // m)
+    edges = np.concatenate([[0], np.cumsum(counts)])
+    for first, end in world_chunks(counts, BLOCK_VALUES // len(directions)):
+        lo, hi = first * m, end * m
+        k = slice(edges[first], edges[end])
+        cost[lo:hi] = peaks_on_contour(
+            positions[lo:hi],
+            directions,
+            radius,
+            owner[k] - lo,
+            peaks[k],
+            widths[k],
+            weights[k],
+            combine,
+            dtype,
+        )
+    return cost
+
+
+def obstacle_costs(
+    batch: Batch, directions: np.ndarray, config: ContourPlannerConfig
+) -> np.ndarray:
+    """(R, N) w1 M_p over each world's obstacles, as `contour.obstacle_cost` scores them."""
+    positions, r = batch.state.positions, config.contour_radius
+    if config.w_obstacle == 0.0:
+        return np.zeros((len(positions), len(directions)))
+    if config.obstacle_cutoff is None:
+        owner, peak = np.nonzero(np.ones(batch.widths.shape, dtype=bool))
+    else:
+        reach = r + config.obstacle_cutoff * batch.widths
+        owner, peak = close_pairs(positions, batch.centres, reach)
+    return peaks_by_world(
+        positions,
+        batch.m,
+        directions,
+        r,
+        owner,
+        batch.centres[owner, peak],
+        batch.widths[owner, peak],
+        config.w_obstacle * batch.weights[owner, peak],
+        config.obstacle_combine,
+    )
+
+
+def neighbour_costs(
+    batch: Batch, directions: np.ndarray, config: ContourPlannerConfig, proximity: Proximity
+) -> np.ndarray:
+    """(R, N) w3 times each world's neighbour peaks, as `contour.neighbour_cost` scores them."""
+    positions, r = batch.state.positions, config.contour_radius
+    if config.w_neighbour == 0.0:
+        return np.zeros((len(positions), len(directions)))
+    predicted = batch.state.predicted
+    reach = r + config.neighbour_cutoff * config.neighbour_width
+    pairs = neighbour_pairs(positions, predicted, reach, None, proximity)
+    ones = np.ones(len(pairs))
+    return peaks_by_world(
+        positions,
+        batch.m,
+        directions,
+        r,
+        pairs[:, 0],
+        predicted[pairs[:, 1]],
+        config.neighbour_width * ones,
+        config.w_neighbour * ones,
+        ObstacleCombine.sum,
+        np.float32,
+    )
+
+
+def batch_costs(batch: Batch, config: ContourPlannerConfig, proximity: Proximity) -> CostTerms:
+    """Every live world's contour scored (Steps 3-4), as `contour.contour_costs` does."""
+    directions = unit_vectors(contour_angles(config.n_directions))
+    goal = goal_cost(
+        batch.state.positions,
+        directions,
+        config.contour_radius,
+        batch.targets,
+        config.goal_cost,
+        config.w_goal,
+    )
+    obstacle = obstacle_costs(batch, directions, config)
+    neighbour = neighbour_costs(batch, directions, config, proximity)
+    composite = goal + obstacle
+    composite += neighbour
+    return CostTerms(goal, obstacle, neighbour, composite)
+
+
+def advance(
+    batch: Batch,
+    headings: np.ndarray,
+    k: int,
+    planner: ContourPlanner,
+    scenario: Scenario,
+    rngs: Sequence[np.random.Generator],
+) -> Batch:
+    """`loop.advance` then `loop.mark_arrivals` (pose k + 1) for every live world, each drawing
+    its own perturbation."""
+    s = batch.state
+    moving = ~s.arrived
+    step = batch.steps[:, None] * unit_vectors(headings)
+    perturbation = planner.perturbation
+    draws = [
+        draw_perturbation(rngs[w], batch.steps[batch.rows(i)], perturbation)
+        for i, w in enumerate(batch.worlds)
+    ]
+    extra, offsets = (np.concatenate(parts) for parts in zip(*draws, strict=True))
+    if perturbation.enabled:
+        step += extra[:, None] * unit_vectors(headings + offsets)
+    positions = s.positions + np.where(moving[:, None], step, 0.0)
+    positions = safe_distance_shift(positions, moving, scenario.safe_distance, batch.labels())
+    if clamp_at(scenario, planner) is ClampAt.end:
+        positions = np.clip(positions, batch.lower, batch.upper)
+    arrived, arrival_step = s.arrived, s.arrival_step
+    if scenario.goal_tolerance is not None:
+        near = np.linalg.norm(positions - batch.targets, axis=1) <= scenario.goal_tolerance
+        arrival_step = np.where(near & ~arrived, k + 1, arrival_step)
+        arrived = arrived | near
+    state = TroopState(
+        positions,
+        positions - s.positions,
+        np.where(moving, headings, s.headings),
+        arrived,
+        arrival_step,
+    )
+    return replace(batch, state=state)
+
+
+def simulate_worlds(
+    scenarios: Sequence[Scenario], planner: ContourPlanner, rngs: Sequence[np.random.Generator]
+) -> Iterator[list[tuple[int, StepRecord]]]:
+    """`loop.simulate` of every scenario (worlds of one config, `batchable`) with full knowledge
+    and its own perturbation stream `rngs[w]`, stepped together: per pose k, the (world index,
+    StepRecord) of every world still running, each world's final pose included. A step's
+    planner seconds are the batch's, shared equally among its worlds."""
+    scenario = scenarios[0]  # what the worlds share: the troop's rules and the step limit
+    seen = [exact(s.world.obstacles) for s in scenarios]
+    batch, k = start_batch(scenarios), 0
+    while len(batch.worlds):
+        proximity: Proximity | None = batch.proximity()
+        assert proximity is not None
+        separation = proximity.smallest()
+        arrived = batch.state.arrived.reshape(-1, batch.m).all(axis=1)
+        ended = np.asarray(arrived | (k >= scenario.max_steps))
+        records = [
+            (w, record(batch, i, k, None, float(separation[i]), 0.0, scenarios[w], seen[w]))
+            for i, w in enumerate(batch.worlds.tolist())
+            if ended[i]
+        ]
+        if ended.any():
+            batch, proximity = batch.keep(~ended), None
+        if len(batch.worlds):
+            if clamp_at(scenario, planner) is ClampAt.start:
+                clamped = np.clip(batch.state.positions, batch.lower, batch.upper)
+                batch = replace(batch, state=replace(batch.state, positions=clamped))
+                proximity = None
+            started = time.perf_counter()
+            if proximity is None:  # one tree for the planner and the separation, as the loop
+                proximity = batch.proximity()
+                separation = proximity.smallest()
+            costs = batch_costs(batch, planner.config, proximity)
+            headings = planner.contour.angles[costs.chosen]
+            seconds = (time.perf_counter() - started) / len(batch.worlds)
+            records += [
+                (
+                    w,
+                    record(
+                        batch, i, k, costs, float(separation[i]), seconds, scenarios[w], seen[w]
+                    ),
+                )
+                for i, w in enumerate(batch.worlds.tolist())
+            ]
+        yield records
+        if len(batch.worlds):
+            batch = advance(batch, headings, k, planner, scenario, rngs)
+        k += 1
+
+
+def record(
+    batch: Batch,
+    i: int,
+    k: int,
+    costs: CostTerms | None,
+    separation: float,
+    seconds: float,
+    scenario: Scenario,
+    seen: Perception,
+) -> StepRecord:
+    """Pose k of the i-th live world, with its rows of the batch's costs (None: its last)."""
+    rows, s = batch.rows(i), batch.state
+    state = TroopState(
+        s.positions[rows],
+        s.displacement[rows],
+        s.headings[rows],
+        s.arrived[rows],
+        s.arrival_step[rows],
+    )
+    terms = None
+    if costs is not None:
+        terms = CostTerms(
+            costs.goal[rows], costs.obstacle[rows], costs.neighbour[rows], costs.composite[rows]
+        )
+    return StepRecord(k, state, terms, separation, seconds, scenario.world.obstacles, seen)
