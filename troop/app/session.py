@@ -12,6 +12,8 @@ import logging
 import shlex
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -22,7 +24,7 @@ from omegaconf import DictConfig
 from pipelines.integrity import digest_entries
 from troop.app.budget import check_memory
 from troop.app.configs import digest, load_config, recording_id, resolved_config
-from troop.app.lifecycle import record_run
+from troop.app.lifecycle import Recording
 from troop.app.progress import ProgressLine
 from troop.app.recorders import (
     claimed_outputs,
@@ -49,6 +51,7 @@ from troop.log_contract import (
     RUN_OUTPUTS,
     TIMING_FILE,
 )
+from troop.record.recorder import RunOutcome
 
 log = logging.getLogger("troop")
 
@@ -88,40 +91,63 @@ def prepare(cfg: DictConfig, keep: bool = False) -> Prepared:
     return prepared
 
 
-def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
-    """Run the composed config `cfg` (without Hydra's own section), writing into `out_dir`."""
-    started = time.perf_counter()
-    prepared = prepare(cfg)
-    config, scenario, planner = prepared.config, prepared.scenario, prepared.planner
-    resolved = prepared.resolved
+@dataclass(frozen=True)
+class OpenRun:
+    """A run whose outputs are claimed and whose recorders are built (not started)."""
+
+    prepared: Prepared
+    out_dir: Path
+    recording: Recording
+    started: float  # perf_counter when the run began
+    quiet: bool
+
+
+@contextmanager
+def opened(prepared: Prepared, out_dir: Path, started: float, quiet: bool) -> Iterator[OpenRun]:
+    """Claim the run's outputs in `out_dir` and build its recorders, for the block's steps
+    (claimed files never written are removed again if it raises)."""
+    config, resolved = prepared.config, prepared.resolved
     record = config.record
-    rid = recording_id(scenario.name, config.seed, resolved)
+    rid = recording_id(prepared.scenario.name, config.seed, resolved)
     out_dir.mkdir(parents=True, exist_ok=True)
     with claimed_outputs(out_dir, wanted_files(record)):
         recorders = rerun_recorder(record, out_dir)
         if not quiet and sys.stderr.isatty():
             recorders.append(ProgressLine())
-        steps = run_steps(config, scenario, planner)
-        tally, outcome = record_run(
-            steps,
-            partial(make_header, config, scenario, planner, resolved, rid),
-            recorders,
-            mcap_recorder(record, out_dir),
-        )
+        header = partial(make_header, config, prepared.scenario, prepared.planner, resolved, rid)
+        recording = Recording(header, recorders, mcap_recorder(record, out_dir))
+        yield OpenRun(prepared, out_dir, recording, started, quiet)
+
+
+def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
+    """Run the composed config `cfg` (without Hydra's own section), writing into `out_dir`."""
+    started = time.perf_counter()
+    prepared = prepare(cfg)
+    with opened(prepared, out_dir, started, quiet) as current:
+        steps = run_steps(prepared.config, prepared.scenario, prepared.planner)
+        _, outcome = current.recording.run(steps)
+    return finish_run(current, outcome)
+
+
+def finish_run(current: OpenRun, outcome: RunOutcome) -> RunTally:
+    """After the recorders closed: timing, the summary, metrics, and run.json last."""
+    out_dir, quiet, tally = current.out_dir, current.quiet, current.recording.tally
+    record = current.prepared.config.record
     write_timing(out_dir / TIMING_FILE, tally)
     if not quiet:
-        log.info(describe(tally, outcome, judged=scenario.goal_tolerance is not None))
+        judged = current.prepared.scenario.goal_tolerance is not None
+        log.info(describe(tally, outcome, judged=judged))
     if record.mcap and record.metrics:
         from pipelines.metrics import metrics  # pandas loads only when there is a log to read
 
         metrics(out_dir)  # the pipelines' first stage, from the log just written
         if not quiet:
             log.info(f"metrics: {out_dir / METRICS_FILE}, {out_dir / 'vehicles.parquet'}")
-    wall = time.perf_counter() - started
+    wall = time.perf_counter() - current.started
     outputs = digest_entries(
         out_dir, sorted(p.name for p in out_dir.iterdir() if p.name in RUN_OUTPUTS)
     )
-    done = {DONE_CONFIG: digest(resolved), DONE_OUTPUTS: outputs, DONE_WALL: wall}
+    done = {DONE_CONFIG: digest(current.prepared.resolved), DONE_OUTPUTS: outputs, DONE_WALL: wall}
     write_json(out_dir / DONE_FILE, done)
     if not quiet:
         log.info(where(out_dir, record.rrd))
