@@ -18,6 +18,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from troop.app import signals
+from troop.app.batched import expose_plugin
 from troop.app.configs import config_path, user_configs_first
 from troop.app.preflight import check_arguments, discard_refused, one_line
 from troop.app.sweep import SweepCallbacks, finish_sweep
@@ -88,6 +89,7 @@ def entry() -> None:
     """
     debugging = "HYDRA_FULL_ERROR" in os.environ  # the user's: Hydra's full tracebacks
     os.environ["HYDRA_FULL_ERROR"] = "1"
+    expose_plugin()  # before Hydra's first plugin scan
     user_configs_first()
     try:
         check_arguments(sys.argv[1:])

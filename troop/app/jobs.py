@@ -29,16 +29,39 @@ def run_job(cfg: DictConfig, out_dir: Path) -> None:
     """Run one sweep job in `out_dir`, unless another process holds it."""
     job = HydraConfig.get().job.override_dirname or "defaults"
     with job_lock(out_dir) as locked:
-        if not locked:  # the same job is running in another process: leave its folder be
-            outcome = "skipped: running in another process"
-        else:
-            outcome = job_outcome(cfg, out_dir, job)
+        # locked by another process: the same job is running there, its folder is left be
+        outcome = job_outcome(cfg, out_dir, job) if locked else LOCKED
+    report(out_dir, job, outcome)
+
+
+LOCKED = "skipped: running in another process"
+
+
+def report(out_dir: Path, job: str, outcome: str) -> None:
+    """A job's outcome in its run.log, and a progress line on a terminal."""
     job_log.info(outcome)  # a failure's reason is in failed.json and on stderr
     if sys.stdout.isatty():
         print(f"{progress(out_dir.parent)}  ({job}: {outcome})", flush=True)
 
 
 def job_outcome(cfg: DictConfig, out_dir: Path, job: str) -> str:
+    early = job_start(cfg, out_dir, job)
+    if early is not None:
+        return early
+    try:
+        return describe_line(run(cfg, out_dir, quiet=True), judged(cfg))
+    except Exception as error:
+        return job_error(out_dir, job, error)
+
+
+def judged(cfg: DictConfig) -> bool:
+    """Whether a run of `cfg` is judged (it has a goal tolerance)."""
+    return OmegaConf.select(cfg, "scenario.goal_tolerance", default=None) is not None
+
+
+def job_start(cfg: DictConfig, out_dir: Path, job: str) -> str | None:
+    """The outcome of a job that is not to run (complete, or another config's folder), else
+    None, its folder cleared of an incomplete run's outputs."""
     state = job_state(out_dir, digest(resolved_config(cfg)))
     if state == "complete":
         (out_dir / FAILED).unlink(missing_ok=True)  # left by an earlier attempt, now stale
@@ -54,12 +77,12 @@ def job_outcome(cfg: DictConfig, out_dir: Path, job: str) -> str:
     if state == "incomplete":
         job_log.info(f"redoing an incomplete run ({unverified(out_dir)})")
         clear_outputs(out_dir)
-    try:
-        judged = OmegaConf.select(cfg, "scenario.goal_tolerance", default=None) is not None
-        return describe_line(run(cfg, out_dir, quiet=True), judged)
-    except Exception as error:
-        reason = str(error) if isinstance(error, UserError) else repr(error)
-        return job_failed(out_dir, job, reason)
+    return None
+
+
+def job_error(out_dir: Path, job: str, error: Exception) -> str:
+    """A job's failure from the exception its run raised."""
+    return job_failed(out_dir, job, str(error) if isinstance(error, UserError) else repr(error))
 
 
 def job_failed(out_dir: Path, job: str, reason: str) -> str:

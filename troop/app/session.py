@@ -122,7 +122,11 @@ def opened(prepared: Prepared, out_dir: Path, started: float, quiet: bool) -> It
 def run(cfg: DictConfig, out_dir: Path, quiet: bool = False) -> RunTally:
     """Run the composed config `cfg` (without Hydra's own section), writing into `out_dir`."""
     started = time.perf_counter()
-    prepared = prepare(cfg)
+    return run_prepared(prepare(cfg), out_dir, started, quiet)
+
+
+def run_prepared(prepared: Prepared, out_dir: Path, started: float, quiet: bool) -> RunTally:
+    """Run what `prepare` built into `out_dir` (the run began at perf_counter `started`)."""
     with opened(prepared, out_dir, started, quiet) as current:
         steps = run_steps(prepared.config, prepared.scenario, prepared.planner)
         _, outcome = current.recording.run(steps)

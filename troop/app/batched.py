@@ -1,0 +1,232 @@
+"""`hydra/launcher=batched`: a sweep's jobs that differ only in their seed run as one batch.
+
+The launcher (hydra_plugins/troop_batched_launcher) hands its jobs here. Jobs whose overrides
+are the same but for `seed=` form a group: the first job's config is composed by Hydra, the
+others' are that config with their own seed and overrides (what Hydra would compose for them).
+Each job goes through what Hydra's `run_job` does (its folder, .hydra/, run.log, callbacks),
+split around the batch: `begin_job` before it, `end_job` when the job's run has ended. A group
+of one job, or one whose jobs change directory or environment, runs job by job as with the
+basic launcher.
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib.util
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hydra.core.hydra_config import HydraConfig
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.utils import (
+    JobReturn,
+    JobRuntime,
+    JobStatus,
+    _flush_loggers,
+    _save_config,
+    configure_log,
+    run_job,
+    setup_globals,
+)
+from hydra.types import HydraContext, TaskFunction
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+
+SEED = "seed"
+PLUGIN = "hydra_plugins.troop_batched_launcher"
+
+
+def expose_plugin() -> None:
+    """Let Hydra's plugin scan find the launcher in an editable install too: there its package
+    comes through an import hook that pkgutil (which Hydra scans with) cannot list, so its
+    folder joins the namespace's path (a plain list from then on). Nothing changes when it is
+    installed in site-packages' hydra_plugins."""
+    import hydra_plugins
+
+    spec = importlib.util.find_spec(PLUGIN)
+    if spec is None or spec.origin is None:
+        return
+    folder = str(Path(spec.origin).parent.parent)
+    if folder not in list(hydra_plugins.__path__):
+        hydra_plugins.__path__ = [*hydra_plugins.__path__, folder]
+
+
+def seed_groups(job_overrides: Sequence[Sequence[str]]) -> list[list[int]]:
+    """Job indices grouped by their overrides with the `seed=` one left out (in the order
+    of their first job); a job without a `seed=` override is a group of its own."""
+    parser = OverridesParser.create()
+    groups: dict[Any, list[int]] = {}
+    for index, overrides in enumerate(job_overrides):
+        parsed = parser.parse_overrides(list(overrides))
+        seeds = [i for i, o in enumerate(parsed) if o.key_or_group == SEED and o.package is None]
+        key: Any = ("alone", index)
+        if len(seeds) == 1:
+            key = (seeds[0], tuple(o for i, o in enumerate(overrides) if i != seeds[0]))
+        groups.setdefault(key, []).append(index)
+    return list(groups.values())
+
+
+def job_config(base: DictConfig, overrides: Sequence[str], index: int) -> DictConfig:
+    """`base` (the composed config of a job of the same group) as Hydra composes it for a job
+    with these overrides: its seed, its task overrides, its override_dirname; id and num."""
+    config = copy.deepcopy(base)
+    parsed = OverridesParser.create().parse_overrides(list(overrides))
+    app = [o for o in parsed if not o.is_hydra_override()]
+    seed = next(o for o in app if o.key_or_group == SEED)
+    OmegaConf.update(config, SEED, seed.value(), merge=True)
+    dirname = config.hydra.job.config.override_dirname
+    with open_dict(config):
+        config.hydra.overrides.task = [o.input_line for o in app]
+        lines = sorted(str(o.input_line) for o in app if o.key_or_group not in dirname.exclude_keys)
+        config.hydra.job.override_dirname = dirname.item_sep.join(lines).replace(
+            "=", dirname.kv_sep
+        )
+        config.hydra.job.id = index
+        config.hydra.job.num = index
+    return config
+
+
+@dataclass
+class Launch:
+    """What the launcher was set up with."""
+
+    context: HydraContext
+    task_function: TaskFunction
+    config: DictConfig  # the sweep's
+
+
+def launch(
+    launch: Launch, job_overrides: Sequence[Sequence[str]], initial_job_idx: int, batch_size: int
+) -> list[JobReturn]:
+    """Hydra's Launcher.launch: every job, its JobReturn in the order given."""
+    setup_globals()
+    config = launch.config
+    configure_log(config.hydra.hydra_logging, config.hydra.verbose)
+    Path(str(config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
+    returns: dict[int, JobReturn] = {}
+    for group in seed_groups(job_overrides):
+        base = launch.context.config_loader.load_sweep_config(config, list(job_overrides[group[0]]))
+        with open_dict(base):
+            base.hydra.job.id = base.hydra.job.num = initial_job_idx + group[0]
+        configs = [base] + [
+            job_config(base, job_overrides[i], initial_job_idx + i) for i in group[1:]
+        ]
+        for start in range(0, len(group), batch_size):
+            chunk = run_group(launch, configs[start : start + batch_size])
+            returns.update(zip(group[start : start + batch_size], chunk, strict=True))
+    return [returns[i] for i in range(len(job_overrides))]
+
+
+def batchable_jobs(configs: Sequence[DictConfig]) -> bool:
+    """Jobs that the batch can run in this process, side by side: more than one, none of
+    which changes directory or sets its environment."""
+    hydra = configs[0].hydra
+    return len(configs) > 1 and not hydra.job.chdir and not hydra.job.env_set
+
+
+def run_group(launch: Launch, configs: Sequence[DictConfig]) -> list[JobReturn]:
+    """The jobs of a group (configs of one group), batched when they can be."""
+    if not batchable_jobs(configs):
+        return [run_alone(launch, config) for config in configs]
+    from troop.app.batched_runs import BatchJob, begin, run_batch  # numpy: once jobs run
+
+    returns: dict[int, JobReturn] = {}
+    jobs = []
+    for position, config in enumerate(configs):
+        begun = begin_job(launch, config)
+
+        def done(outcome: str, position: int = position, begun: Begun = begun) -> None:
+            returns[position] = end_job(launch, begun, outcome)
+
+        job = BatchJob(
+            begun.task_cfg,
+            Path(config.hydra.runtime.output_dir),
+            config.hydra.job.override_dirname or "defaults",
+            done,
+        )
+        begin(job)
+        jobs.append(job)
+    run_batch(jobs)
+    return [returns[i] for i in range(len(configs))]
+
+
+def run_alone(launch: Launch, config: DictConfig) -> JobReturn:
+    """One job as the basic launcher runs it."""
+    job_return = run_job(
+        hydra_context=launch.context,
+        task_function=launch.task_function,
+        config=config,
+        job_dir_key="hydra.sweep.dir",
+        job_subdir_key="hydra.sweep.subdir",
+    )
+    configure_log(launch.config.hydra.hydra_logging, launch.config.hydra.verbose)
+    return job_return
+
+
+@dataclass
+class Begun:
+    """A job between `begin_job` and `end_job`."""
+
+    config: DictConfig  # with Hydra's section
+    task_cfg: DictConfig  # without
+    ret: JobReturn
+
+
+def begin_job(launch: Launch, config: DictConfig) -> Begun:
+    """Hydra's run_job up to the task: the output folder, the job's logging (run.log), .hydra/
+    and on_job_start."""
+    previous = HydraConfig.instance().cfg
+    HydraConfig.instance().set_config(config)
+    output_dir = os.path.join(
+        str(OmegaConf.select(config, "hydra.sweep.dir")),
+        str(OmegaConf.select(config, "hydra.sweep.subdir")),
+    )
+    with read_write(config.hydra.runtime), open_dict(config.hydra.runtime):
+        config.hydra.runtime.output_dir = os.path.abspath(output_dir)
+    HydraConfig.instance().set_config(config)
+    ret = JobReturn()
+    task_cfg = copy.deepcopy(config)
+    with read_write(task_cfg), open_dict(task_cfg):
+        del task_cfg["hydra"]
+    ret.cfg = task_cfg
+    hydra_cfg = copy.deepcopy(HydraConfig.instance().cfg)
+    assert isinstance(hydra_cfg, DictConfig)
+    ret.hydra_cfg = hydra_cfg
+    ret.overrides = OmegaConf.to_container(config.hydra.overrides.task)
+    Path(output_dir).mkdir(parents=True, exist_ok=True)
+    ret.working_dir = os.getcwd()
+    configure_log(config.hydra.job_logging, config.hydra.verbose)
+    if config.hydra.output_subdir is not None:
+        hydra_output = Path(config.hydra.runtime.output_dir) / Path(config.hydra.output_subdir)
+        _save_config(task_cfg, "config.yaml", hydra_output)
+        _save_config(hydra_cfg, "hydra.yaml", hydra_output)
+        _save_config(config.hydra.overrides.task, "overrides.yaml", hydra_output)
+    launch.context.callbacks.on_job_start(config=config, task_function=launch.task_function)
+    HydraConfig.instance().cfg = previous
+    return Begun(config, task_cfg, ret)
+
+
+def end_job(launch: Launch, begun: Begun, outcome: str) -> JobReturn:
+    """Hydra's run_job from the task's end: the outcome in run.log (and a progress line on a
+    terminal, as `troop.app.jobs` writes them), on_job_end."""
+    from troop.app.jobs import report
+
+    config, ret = begun.config, begun.ret
+    previous = HydraConfig.instance().cfg
+    HydraConfig.instance().set_config(config)
+    configure_log(config.hydra.job_logging, config.hydra.verbose)
+    report(
+        Path(config.hydra.runtime.output_dir),
+        config.hydra.job.override_dirname or "defaults",
+        outcome,
+    )
+    ret.return_value = None
+    ret.status = JobStatus.COMPLETED
+    ret.task_name = JobRuntime.instance().get("name")
+    _flush_loggers()
+    launch.context.callbacks.on_job_end(config=config, job_return=ret)
+    HydraConfig.instance().cfg = previous
+    configure_log(launch.config.hydra.hydra_logging, launch.config.hydra.verbose)
+    return ret

@@ -1,0 +1,185 @@
+"""Sweep jobs of one config that differ only in their seed, run as one batched simulation
+(`troop.core.worlds`), each job's folder written as its run alone writes it.
+
+Each job takes its folder's lock, is skipped or cleared as `troop.app.jobs` does, is prepared
+(a failure is that job's alone: failed.json), then its recorders start. The worlds are stepped
+together; every world's records feed its own recorders, and a world that ends is closed,
+measured and given its run.json at once. A job the batch cannot step exactly runs alone.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Sequence
+from contextlib import ExitStack, suppress
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from troop.app import signals
+from troop.app.jobs import LOCKED, job_error, job_start, judged
+from troop.app.report import describe_line
+from troop.app.session import OpenRun, Prepared, finish_run, opened, prepare, run_prepared
+from troop.app.sweep import job_lock
+from troop.core.planners.contour import ContourPlanner
+from troop.core.seeding import stream
+from troop.core.state import StepRecord
+from troop.core.worlds import batchable, simulate_worlds
+
+
+@dataclass
+class BatchJob:
+    """One sweep job of a batch, from its lock to its outcome."""
+
+    cfg: DictConfig  # the job's composed config, without Hydra's section
+    out_dir: Path
+    name: str  # its overrides, as its failure lines name it
+    done: Callable[[str], None]  # called once with the job's outcome line
+    held: ExitStack = field(default_factory=ExitStack)  # its folder's lock
+    claim: ExitStack = field(default_factory=ExitStack)  # its claimed outputs
+    started: float = 0.0  # perf_counter when its run began
+    prepared: Prepared | None = None
+    current: OpenRun | None = None  # while its recorders are open
+    ended: bool = False
+
+    def end(self, outcome: str) -> None:
+        self.current, self.ended = None, True
+        self.held.close()
+        self.done(outcome)
+
+    def fail(self, error: BaseException) -> None:
+        """Close what the job opened as incomplete after `error`; an exception is its failure
+        (failed.json), a signal leaves it as it is."""
+        current, self.current = self.current, None
+        try:
+            if current is not None:
+                try:
+                    current.recording.close(error)
+                finally:
+                    self.claim.__exit__(type(error), error, error.__traceback__)
+        finally:
+            if isinstance(error, Exception):
+                self.end(job_error(self.out_dir, self.name, error))
+            self.held.close()
+
+    def finish(self) -> None:
+        """After its last pose: close its recorders, then timing, metrics and run.json."""
+        assert self.current is not None
+        current = self.current
+        try:
+            outcome = current.recording.close()
+            self.current = None
+            self.claim.close()
+            tally = finish_run(current, outcome)
+        except Exception as error:
+            self.fail(error)
+            return
+        self.end(describe_line(tally, judged(self.cfg)))
+
+
+def begin(job: BatchJob) -> None:
+    """Lock, check and prepare the job: it ends here when it is not to run or fails."""
+    if not job.held.enter_context(job_lock(job.out_dir)):
+        job.end(LOCKED)
+        return
+    early = job_start(job.cfg, job.out_dir, job.name)
+    if early is not None:
+        job.end(early)
+        return
+    job.started = time.perf_counter()
+    try:
+        job.prepared = prepare(job.cfg)
+    except Exception as error:
+        job.fail(error)
+
+
+def run_alone(job: BatchJob, prepared: Prepared) -> None:
+    """A job the batch cannot step exactly: its run alone, as `troop.app.jobs` runs it."""
+    try:
+        tally = run_prepared(prepared, job.out_dir, job.started, True)
+    except Exception as error:
+        job.fail(error)
+        return
+    job.end(describe_line(tally, judged(job.cfg)))
+
+
+def step_together(jobs: Sequence[BatchJob]) -> None:
+    """Open every job's recorders, step their worlds as one batch, feed each its records."""
+    for job in jobs:
+        assert job.prepared is not None
+        try:
+            job.current = job.claim.enter_context(
+                opened(job.prepared, job.out_dir, job.started, True)
+            )
+            job.current.recording.start()
+        except Exception as error:
+            job.fail(error)
+    live = [job for job in jobs if not job.ended]
+    if not live:
+        return
+    prepared = [job.prepared for job in live if job.prepared is not None]
+    scenarios = [p.scenario for p in prepared]
+    rngs = [stream(p.config.seed, "perturbation") for p in prepared]
+    planner = prepared[0].planner
+    assert isinstance(planner, ContourPlanner)  # batchable
+    try:
+        for records in simulate_worlds(scenarios, planner, rngs):
+            for w, step in records:
+                feed(live[w], step)
+    except Exception as error:  # the batch itself: every job still running fails with it
+        for job in live:
+            if not job.ended:
+                job.fail(error)
+
+
+def feed(job: BatchJob, step: StepRecord) -> None:
+    """One pose of the job's world to its recorders (none once it failed), its run finished
+    at its last pose."""
+    if job.current is None:  # failed: its world runs on, unrecorded
+        return
+    try:
+        job.current.recording.record(step)
+    except Exception as error:
+        job.fail(error)
+        return
+    if step.costs is None:
+        job.finish()
+
+
+def run_batch(jobs: Sequence[BatchJob]) -> None:
+    """Run every job that `begin` left to run (configs that differ only in their seed), those
+    `batchable` together.
+    A signal closes every open run as incomplete and is raised again."""
+    signals.started()
+    try:
+        together = []
+        for job in jobs:
+            prepared = job.prepared
+            if job.ended or prepared is None:
+                continue
+            if batchable(prepared.config, prepared.scenario, prepared.planner):
+                together.append(job)
+            else:
+                run_alone(job, prepared)
+        step_together(together)
+    except BaseException as error:  # a signal (jobs' own exceptions are their failures)
+        opened_runs = [job for job in jobs if job.current is not None]
+        for job in jobs:
+            if job.current is not None:
+                job.fail(error)
+            job.held.close()
+        if opened_runs:
+            say(
+                f"troop: error: interrupted{signals.named(error)}; the run.mcap of the "
+                f"{len(opened_runs)} runs in progress are finished and marked incomplete"
+            )
+        raise
+    finally:
+        signals.end_job()
+
+
+def say(line: str) -> None:
+    with suppress(OSError):
+        print(line, file=sys.stderr, flush=True)
