@@ -6,7 +6,9 @@ without registering it, and a dataclass then cannot resolve them.)"""
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
+from hydra.core.config_loader import ConfigLoader
 from hydra.core.config_store import ConfigStore
 from hydra.core.utils import JobReturn
 from hydra.plugins.launcher import Launcher
@@ -33,6 +35,12 @@ class BatchedLauncher(Launcher):
     def setup(
         self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
     ) -> None:
+        from troop.app.batched import SeedGroups
+
+        if not isinstance(hydra_context.config_loader, SeedGroups):  # shared with the sweeper
+            hydra_context.config_loader = cast(
+                ConfigLoader, SeedGroups(hydra_context.config_loader)
+            )
         self.setup_with = (hydra_context, task_function, config)
 
     def launch(

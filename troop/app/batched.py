@@ -53,19 +53,67 @@ def expose_plugin() -> None:
         hydra_plugins.__path__ = [*hydra_plugins.__path__, folder]
 
 
+def group_key(overrides: Sequence[str]) -> tuple[int, tuple[str, ...]] | None:
+    """A job's overrides without its one `seed=` override, and where that was (None: it has
+    no seed override, or more than one)."""
+    parsed = OverridesParser.create().parse_overrides(list(overrides))
+    seeds = [i for i, o in enumerate(parsed) if o.key_or_group == SEED and o.package is None]
+    if len(seeds) != 1:
+        return None
+    return seeds[0], tuple(o for i, o in enumerate(overrides) if i != seeds[0])
+
+
 def seed_groups(job_overrides: Sequence[Sequence[str]]) -> list[list[int]]:
-    """Job indices grouped by their overrides with the `seed=` one left out (in the order
-    of their first job); a job without a `seed=` override is a group of its own."""
-    parser = OverridesParser.create()
+    """Job indices grouped by `group_key` (in the order of their first job); a job without a
+    key is a group of its own."""
     groups: dict[Any, list[int]] = {}
     for index, overrides in enumerate(job_overrides):
-        parsed = parser.parse_overrides(list(overrides))
-        seeds = [i for i, o in enumerate(parsed) if o.key_or_group == SEED and o.package is None]
-        key: Any = ("alone", index)
-        if len(seeds) == 1:
-            key = (seeds[0], tuple(o for i, o in enumerate(overrides) if i != seeds[0]))
-        groups.setdefault(key, []).append(index)
+        key = group_key(overrides)
+        groups.setdefault(("alone", index) if key is None else key, []).append(index)
     return list(groups.values())
+
+
+class SeedGroups:
+    """The sweep's config loader, composing one job of each seed group: the others are derived
+    from it (`job_config`). The launcher puts it in the HydraContext it shares with the sweeper,
+    whose check that every job composes then costs a seed's check instead of a composition
+    (what it gets back is a scratch config of the job's group: it only checks)."""
+
+    def __init__(self, loader: Any) -> None:
+        self.loader = loader
+        self.composed: dict[Any, tuple[DictConfig, DictConfig]] = {}  # group: (base, scratch)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.loader, name)
+
+    def load_sweep_config(self, master_config: DictConfig, sweep_overrides: list[str]) -> Any:
+        key = group_key(sweep_overrides)
+        if key is None:
+            return self.loader.load_sweep_config(master_config, sweep_overrides)
+        held = self.composed.get((id(master_config), key))
+        if held is None:
+            return copy.deepcopy(self.base(master_config, sweep_overrides))
+        scratch = held[1]
+        seed = OverridesParser.create().parse_override(sweep_overrides[key[0]])
+        OmegaConf.update(scratch, SEED, seed.value(), merge=True)  # a bad seed raises here
+        return scratch
+
+    def base(self, master_config: DictConfig, overrides: Sequence[str]) -> DictConfig:
+        """The composed config of the first job of `overrides`' group (not to be changed)."""
+        key = (id(master_config), group_key(overrides))
+        if key not in self.composed:
+            base = self.loader.load_sweep_config(master_config, list(overrides))
+            self.composed[key] = (base, copy.deepcopy(base))
+        return self.composed[key][0]
+
+    def job(self, master_config: DictConfig, overrides: Sequence[str], index: int) -> DictConfig:
+        """The composed config of the job of `overrides`, its id and num `index`."""
+        if group_key(overrides) is None:
+            config = self.loader.load_sweep_config(master_config, list(overrides))
+            with open_dict(config):
+                config.hydra.job.id = config.hydra.job.num = index
+            return config
+        return job_config(self.base(master_config, overrides), overrides, index)
 
 
 def job_config(base: DictConfig, overrides: Sequence[str], index: int) -> DictConfig:
@@ -106,13 +154,10 @@ def launch(
     configure_log(config.hydra.hydra_logging, config.hydra.verbose)
     Path(str(config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
     returns: dict[int, JobReturn] = {}
+    loader = launch.context.config_loader
+    assert isinstance(loader, SeedGroups)  # the launcher's setup put it there
     for group in seed_groups(job_overrides):
-        base = launch.context.config_loader.load_sweep_config(config, list(job_overrides[group[0]]))
-        with open_dict(base):
-            base.hydra.job.id = base.hydra.job.num = initial_job_idx + group[0]
-        configs = [base] + [
-            job_config(base, job_overrides[i], initial_job_idx + i) for i in group[1:]
-        ]
+        configs = [loader.job(config, job_overrides[i], initial_job_idx + i) for i in group]
         for start in range(0, len(group), batch_size):
             chunk = run_group(launch, configs[start : start + batch_size])
             returns.update(zip(group[start : start + batch_size], chunk, strict=True))
@@ -191,7 +236,7 @@ def begin_job(launch: Launch, config: DictConfig) -> Begun:
     with read_write(task_cfg), open_dict(task_cfg):
         del task_cfg["hydra"]
     ret.cfg = task_cfg
-    hydra_cfg = copy.deepcopy(HydraConfig.instance().cfg)
+    hydra_cfg = HydraConfig.instance().cfg  # a copy of its own (run_job copies it again)
     assert isinstance(hydra_cfg, DictConfig)
     ret.hydra_cfg = hydra_cfg
     ret.overrides = OmegaConf.to_container(config.hydra.overrides.task)

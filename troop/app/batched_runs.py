@@ -22,6 +22,7 @@ from troop.app import signals
 from troop.app.jobs import LOCKED, job_error, job_start, judged
 from troop.app.report import describe_line
 from troop.app.session import OpenRun, Prepared, finish_run, opened, prepare, run_prepared
+from troop.app.signals import interrupts_held
 from troop.app.sweep import job_lock
 from troop.core.planners.contour import ContourPlanner
 from troop.core.seeding import stream
@@ -126,26 +127,27 @@ def step_together(jobs: Sequence[BatchJob]) -> None:
     assert isinstance(planner, ContourPlanner)  # batchable
     try:
         for records in simulate_worlds(scenarios, planner, rngs):
-            for w, step in records:
-                feed(live[w], step)
+            with interrupts_held():  # once around every world's writes of this step
+                ended = [live[w] for w, step in records if feed(live[w], step)]
+            for job in ended:
+                job.finish()
     except Exception as error:  # the batch itself: every job still running fails with it
         for job in live:
             if not job.ended:
                 job.fail(error)
 
 
-def feed(job: BatchJob, step: StepRecord) -> None:
-    """One pose of the job's world to its recorders (none once it failed), its run finished
-    at its last pose."""
+def feed(job: BatchJob, step: StepRecord) -> bool:
+    """One pose of the job's world to its recorders (none once it failed) -> whether it was
+    the run's last (its recorders are to be closed)."""
     if job.current is None:  # failed: its world runs on, unrecorded
-        return
+        return False
     try:
-        job.current.recording.record(step)
+        job.current.recording.write(step)
     except Exception as error:
         job.fail(error)
-        return
-    if step.costs is None:
-        job.finish()
+        return False
+    return step.costs is None
 
 
 def run_batch(jobs: Sequence[BatchJob]) -> None:

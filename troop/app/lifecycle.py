@@ -41,8 +41,12 @@ class Recording:
 
     def record(self, step: StepRecord) -> None:
         with interrupts_held():
-            for recorder in self.every:
-                recorder.record(step)
+            self.write(step)
+
+    def write(self, step: StepRecord) -> None:
+        """`record` for a caller that holds the signals itself (around many runs' steps)."""
+        for recorder in self.every:
+            recorder.record(step)
         self.tally.add(step)
 
     def close(self, error: BaseException | None = None) -> RunOutcome:
