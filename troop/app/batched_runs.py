@@ -65,6 +65,13 @@ class BatchJob:
                 self.end(job_error(self.out_dir, self.name, error))
             self.held.close()
 
+    def count(self, step: StepRecord) -> None:
+        """A step its recorders took; after its last pose, the run is finished."""
+        assert self.current is not None
+        self.current.recording.tally.add(step)
+        if step.costs is None:
+            self.finish()
+
     def finish(self) -> None:
         """After its last pose: close its recorders, then timing, metrics and run.json."""
         assert self.current is not None
@@ -128,9 +135,9 @@ def step_together(jobs: Sequence[BatchJob]) -> None:
     try:
         for records in simulate_worlds(scenarios, planner, rngs):
             with interrupts_held():  # once around every world's writes of this step
-                ended = [live[w] for w, step in records if feed(live[w], step)]
-            for job in ended:
-                job.finish()
+                written = [(live[w], step) for w, step in records if feed(live[w], step)]
+            for job, step in written:
+                job.count(step)
     except Exception as error:  # the batch itself: every job still running fails with it
         for job in live:
             if not job.ended:
@@ -138,8 +145,8 @@ def step_together(jobs: Sequence[BatchJob]) -> None:
 
 
 def feed(job: BatchJob, step: StepRecord) -> bool:
-    """One pose of the job's world to its recorders (none once it failed) -> whether it was
-    the run's last (its recorders are to be closed)."""
+    """One pose of the job's world to its recorders (none once it failed) -> whether they
+    took it."""
     if job.current is None:  # failed: its world runs on, unrecorded
         return False
     try:
@@ -147,7 +154,7 @@ def feed(job: BatchJob, step: StepRecord) -> bool:
     except Exception as error:
         job.fail(error)
         return False
-    return step.costs is None
+    return True
 
 
 def run_batch(jobs: Sequence[BatchJob]) -> None:

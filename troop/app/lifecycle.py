@@ -42,12 +42,13 @@ class Recording:
     def record(self, step: StepRecord) -> None:
         with interrupts_held():
             self.write(step)
+        self.tally.add(step)
 
     def write(self, step: StepRecord) -> None:
-        """`record` for a caller that holds the signals itself (around many runs' steps)."""
+        """The step to every recorder (the signals held by the caller, around many runs'
+        writes), not yet counted: `tally.add` it once they are delivered."""
         for recorder in self.every:
             recorder.record(step)
-        self.tally.add(step)
 
     def close(self, error: BaseException | None = None) -> RunOutcome:
         """Close every recorder that started, `log` after every other one also when one of
