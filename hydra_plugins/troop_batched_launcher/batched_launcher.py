@@ -36,7 +36,10 @@ class BatchedLauncher(Launcher):
         self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
     ) -> None:
         from troop.app.batched import SeedGroups
+        from troop.errors import ConfigError
 
+        if self.batch_size < 1:
+            raise ConfigError("hydra.launcher.batch_size", "at least 1", self.batch_size)
         if not isinstance(hydra_context.config_loader, SeedGroups):  # shared with the sweeper
             hydra_context.config_loader = cast(
                 ConfigLoader, SeedGroups(hydra_context.config_loader)

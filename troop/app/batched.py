@@ -95,7 +95,10 @@ class SeedGroups:
             return copy.deepcopy(self.base(master_config, sweep_overrides))
         scratch = held[1]
         seed = OverridesParser.create().parse_override(sweep_overrides[key[0]])
-        OmegaConf.update(scratch, SEED, seed.value(), merge=True)  # a bad seed raises here
+        try:
+            OmegaConf.update(scratch, SEED, seed.value(), merge=True)
+        except Exception:  # a bad seed: Hydra's composition says what is wrong, as it would
+            return self.loader.load_sweep_config(master_config, sweep_overrides)
         return scratch
 
     def base(self, master_config: DictConfig, overrides: Sequence[str]) -> DictConfig:

@@ -131,7 +131,8 @@ def start_batch(scenarios: Sequence[Scenario]) -> Batch:
 
 def world_chunks(counts: np.ndarray, limit: int) -> list[tuple[int, int]]:
     """(W,) peak rows per world -> [(first, end)] runs of whole worlds, each with at most
-    `limit` rows (or one world), a world of a single row alone, worlds without rows left out."""
+    `limit` rows (or one world), a world of a single row alone (leading worlds without rows
+    left out, others in any chunk)."""
     chunks: list[tuple[int, int]] = []
     first, total = 0, 0
     for w, count in enumerate(counts.tolist()):
