@@ -1,0 +1,86 @@
+"""hydra/launcher=batched through the real CLI: a sweep's seeds run as one batch, every job's
+folder as the basic launcher writes it (run.mcap byte for byte), resumed and failed alike."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from support.cli import Cli
+
+BATCHED = "hydra/launcher=batched"
+SAME = ("run.mcap", "run.log", ".hydra/config.yaml", ".hydra/overrides.yaml", "vehicles.csv")
+METRICS = ["seed", "steps", "arrived", "min_separation", "contacts"]
+TIMED = ("planner_ms_per_step", "run", "wall_seconds")  # metrics.json keys that time or place
+
+
+def jobs(folder: Path) -> list[Path]:
+    return sorted(p.parent for p in folder.glob("*/.hydra"))
+
+
+def metrics(job: Path) -> dict[str, object]:
+    values = json.loads((job / "metrics.json").read_text())
+    values["inputs"].pop("timing.json")  # its digest: the timing differs
+    return {k: v for k, v in values.items() if k not in TIMED}
+
+
+@pytest.mark.parametrize(
+    "grid",
+    [
+        ("scenario=two_groups", "seed=0,1,2", "scenario.max_steps=60"),
+        ("scenario=open_field", "seed=0,1", "scenario.max_steps=40"),
+        ("scenario=passino", "seed=0,1", "scenario.max_steps=30"),  # one vehicle: run alone
+    ],
+)
+def test_batched_jobs_are_the_runs_alone(cli: Cli, grid: tuple[str, ...]) -> None:
+    grid += ("record.rrd=false",)
+    basic = cli.sweep(*grid, sweep_dir=Path("basic"))
+    batched = cli.sweep(*grid, BATCHED, sweep_dir=Path("batched"))
+    assert basic.returncode == 0, basic.stderr
+    assert batched.returncode == 0, batched.stderr
+    alone, together = jobs(cli.cwd / "basic"), jobs(cli.cwd / "batched")
+    assert [j.name for j in alone] == [j.name for j in together]
+    assert len(alone) == len(grid[1].split(","))
+    for a, b in zip(alone, together, strict=True):
+        for name in SAME:
+            assert (a / name).read_bytes() == (b / name).read_bytes(), (a.name, name)
+        assert metrics(a) == metrics(b), a.name
+    table = [pd.read_csv(cli.cwd / f / "runs.csv").sort_values("run") for f in ("basic", "batched")]
+    pd.testing.assert_frame_equal(
+        table[0][METRICS].reset_index(drop=True), table[1][METRICS].reset_index(drop=True)
+    )
+
+
+def test_a_batched_sweep_resumes_and_redoes_only_what_is_incomplete(cli: Cli) -> None:
+    grid = ("seed=0,1,2", "scenario.max_steps=30", BATCHED)  # the default recording: rrd too
+    first = cli.sweep(*grid)
+    assert first.returncode == 0, first.stderr
+    logs = {job.name: (job / "run.mcap").read_bytes() for job in jobs(cli.sweep_dir)}
+    assert all((job / "run.rrd").stat().st_size > 0 for job in jobs(cli.sweep_dir))
+    redo = next(job for job in jobs(cli.sweep_dir) if job.name.endswith("seed=1"))
+    (redo / "run.json").unlink()
+    again = cli.sweep(*grid)
+    assert again.returncode == 0, again.stderr
+    assert "3 of 3 complete" in again.stdout and "(2 skipped: already complete" in again.stdout
+    assert "redoing an incomplete run" in (redo / "run.log").read_text()
+    assert {job.name: (job / "run.mcap").read_bytes() for job in jobs(cli.sweep_dir)} == logs
+
+
+def test_a_failing_job_does_not_sink_its_batch(cli: Cli) -> None:
+    # gap=50 is valid config but no scenario can be built from it: it fails at run time
+    result = cli.sweep("seed=0,1", "scenario.obstacles.gap=2,50", "scenario.max_steps=30", BATCHED)
+    assert result.returncode == 1
+    assert "Traceback" not in result.stdout + result.stderr
+    assert "2 of 4 complete, 2 failed, 0 incomplete, 0 not started" in result.stdout
+    failed = sorted(p.parent.name for p in cli.sweep_dir.glob("*/failed.json"))
+    assert failed == [f"scenario.max_steps=30,scenario.obstacles.gap=50,seed={s}" for s in (0, 1)]
+
+
+def test_a_bad_batch_size_is_one_line(cli: Cli) -> None:
+    result = cli.sweep("seed=0,1", BATCHED, "hydra.launcher.batch_size=0")
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "troop: error: hydra.launcher.batch_size: expected at least 1, got 0"
+    ]
