@@ -1,9 +1,13 @@
-"""Benchmark: the same sweep of two_groups runs with the basic and the joblib launcher.
+"""Benchmark: the same sweep of two_groups with the basic, the joblib and the batched launcher.
 
-    python benchmarks/sweep_launchers.py [--runs 40] [override ...]
+    python benchmarks/sweep_launchers.py [--runs 40] [--worlds 256] [override ...]
 
-Prints each launcher's wall time, the speed-up of joblib over basic, and each launcher's per-run
-overhead: the core-seconds a sweep spends outside its runs' own wall time (`run.json`), per run.
+Prints, for the default recording and for record=none, each launcher's wall time and per-run
+overhead (the core-seconds a sweep spends outside its runs' own wall time, `run.json`), and the
+speed-up of joblib and batched over basic (targets: batched >= 10x with the default recording,
+>= 30x with record=none). Then the batched simulator alone (troop.core.worlds, no Hydra, no
+recording): agent-steps per second at 4 vehicles x `--worlds` worlds of two_groups, against
+twice VMAS's figure for 4 agents x 256 worlds on CPU (about 180,000 agent-steps/s here).
 """
 
 from __future__ import annotations
@@ -15,15 +19,24 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
-LAUNCHERS = {"basic": [], "joblib": ["hydra/launcher=joblib"]}
+LAUNCHERS = {
+    "basic": [],
+    "joblib": ["hydra/launcher=joblib"],
+    "batched": ["hydra/launcher=batched"],
+}
+RECORDINGS = {"default recording": [], "record=none": ["record=none"]}
+TARGETS = {"default recording": 10.0, "record=none": 30.0}
+VMAS = 180_000.0  # agent-steps/s, 4 agents x 256 worlds on this machine's CPU (the brief's)
 
 
 def timed_sweep(folder: Path, runs: int, extra: list[str], overrides: list[str]) -> float:
     command = [sys.executable, "-m", "troop.run", "-m", f"seed=range(0,{runs})", *overrides]
     started = time.perf_counter()
-    subprocess.run([*command, *extra, f"hydra.sweep.dir={folder}"], check=True, capture_output=True)
+    # a record=none sweep exits 1 (its aggregate finds no run.mcap): the runs are complete
+    subprocess.run([*command, *extra, f"hydra.sweep.dir={folder}"], capture_output=True)
     return time.perf_counter() - started
 
 
@@ -31,24 +44,61 @@ def in_run_seconds(folder: Path) -> float:
     return sum(json.loads(p.read_text())["wall_seconds"] for p in folder.glob("*/run.json"))
 
 
+def launchers(runs: int, overrides: list[str]) -> None:
+    cores = os.cpu_count() or 1
+    for recording, extra in RECORDINGS.items():
+        walls = {}
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, launcher in LAUNCHERS.items():
+                folder = Path(tmp) / name
+                walls[name] = timed_sweep(folder, runs, [*launcher, *extra], overrides)
+                workers = cores if name == "joblib" else 1
+                overhead = (walls[name] * workers - in_run_seconds(folder)) / runs
+                done = len(list(folder.glob("*/run.json")))
+                print(
+                    f"{recording:>17} {name:>7}: {walls[name]:6.1f} s for {runs} runs ({done} "
+                    f"complete), overhead {overhead:.3f} core-s per run ({workers} worker(s))"
+                )
+        for name in ("joblib", "batched"):
+            target = f" (target {TARGETS[recording]:.0f}x)" if name == "batched" else ""
+            print(
+                f"{recording:>17} {name} speed-up over basic: "
+                f"{walls['basic'] / walls[name]:.2f}x{target} on {cores} cores"
+            )
+
+
+def worlds_rate(worlds: int) -> None:
+    """Agent-steps per second of troop.core.worlds over `worlds` seeds of two_groups."""
+    from troop.app.configs import compose_config
+    from troop.core.planners import make_planner
+    from troop.core.planners.contour import ContourPlanner
+    from troop.core.scenario import build_scenario
+    from troop.core.seeding import stream
+    from troop.core.worlds import simulate_worlds
+
+    configs = [replace(compose_config("scenario=two_groups"), seed=s) for s in range(worlds)]
+    scenarios = [build_scenario(c.scenario, c.seed) for c in configs]
+    planner = make_planner(configs[0].planner, scenarios[0])
+    assert isinstance(planner, ContourPlanner)
+    rngs = [stream(c.seed, "perturbation") for c in configs]
+    started, agent_steps = time.perf_counter(), 0
+    for records in simulate_worlds(scenarios, planner, rngs):
+        agent_steps += sum(len(r.positions) for _, r in records if r.costs is not None)
+    rate = agent_steps / (time.perf_counter() - started)
+    print(
+        f"worlds: {rate:,.0f} agent-steps/s at 4 vehicles x {worlds} worlds of two_groups "
+        f"({rate / VMAS:.2f}x VMAS's ~{VMAS:,.0f} for 4 agents x 256 worlds; target 2x)"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=40)
+    parser.add_argument("--worlds", type=int, default=256)
     parser.add_argument("overrides", nargs="*", default=["scenario=two_groups"])
     args = parser.parse_args()
-    cores = os.cpu_count() or 1
-    walls = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for name, extra in LAUNCHERS.items():
-            folder = Path(tmp) / name
-            walls[name] = timed_sweep(folder, args.runs, extra, args.overrides)
-            workers = 1 if name == "basic" else cores
-            overhead = (walls[name] * workers - in_run_seconds(folder)) / args.runs
-            print(
-                f"{name:>7}: {walls[name]:6.1f} s for {args.runs} runs, "
-                f"overhead {overhead:.2f} core-s per run ({workers} worker(s))"
-            )
-    print(f"joblib speed-up over basic: {walls['basic'] / walls['joblib']:.2f}x on {cores} cores")
+    worlds_rate(args.worlds)
+    launchers(args.runs, args.overrides)
 
 
 if __name__ == "__main__":

@@ -63,6 +63,29 @@ def peaks_on_contour(
     m, n = len(centres), len(directions)
     if len(owner) == 0:
         return np.zeros((m, n), dtype)
+    affine, lowest = exponents(centres, radius, owner, peaks, widths, weights)
+    floor = EXPONENT_FLOOR if np.any(lowest < EXPONENT_FLOOR) else None
+    basis = contour_basis(directions, dtype)
+    affine = affine.astype(dtype, copy=False)
+    starts = np.flatnonzero(np.diff(owner, prepend=-1))  # first peak of each owner
+    block = max(1, BLOCK_VALUES // n)
+    bounds = np.append(starts, len(owner))  # block edges: the first group start at or after each
+    cuts = np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
+    if combine is ObstacleCombine.max:
+        return largest_peaks(affine, basis, floor, owner, starts, cuts, m)
+    return summed_peaks(affine, basis, floor, owner, cuts, m)
+
+
+def exponents(
+    centres: np.ndarray,
+    radius: float,
+    owner: np.ndarray,
+    peaks: np.ndarray,
+    widths: np.ndarray,
+    weights: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each peak's exponent, affine in the direction u -> (K, D+1) float64 [slopes..., offset]
+    and (K,) its lowest value over unit directions (peaks_on_contour's arguments)."""
     dims = centres.shape[1]
     d = np.take(centres, owner, axis=0) - peaks  # take: a gather of rows, faster than [owner]
     squared = squared_norms(d)
@@ -72,17 +95,12 @@ def peaks_on_contour(
     for column in range(dims):  # column by column: faster than one broadcast into a view
         np.multiply(d[:, column], slope, out=affine[:, column])
     affine[:, dims] = np.log(weights) - (squared + radius**2) * inv_v2
-    lowest = affine[:, dims] - 2.0 * radius * np.sqrt(squared) * inv_v2  # offset - |slope|
-    floor = EXPONENT_FLOOR if np.any(lowest < EXPONENT_FLOOR) else None
-    basis: np.ndarray = np.vstack([directions.T, np.ones(n)]).astype(dtype, copy=False)
-    affine = affine.astype(dtype, copy=False)
-    starts = np.flatnonzero(np.diff(owner, prepend=-1))  # first peak of each owner
-    block = max(1, BLOCK_VALUES // n)
-    bounds = np.append(starts, len(owner))  # block edges: the first group start at or after each
-    cuts = np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
-    if combine is ObstacleCombine.max:
-        return largest_peaks(affine, basis, floor, owner, starts, cuts, m)
-    return summed_peaks(affine, basis, floor, owner, cuts, m)
+    return affine, affine[:, dims] - 2.0 * radius * np.sqrt(squared) * inv_v2  # offset - |slope|
+
+
+def contour_basis(directions: np.ndarray, dtype: type) -> np.ndarray:
+    """(D+1, N) [u; 1] of the (N, D) directions in `dtype`: an exponent is affine @ basis."""
+    return np.vstack([directions.T, np.ones(len(directions))]).astype(dtype, copy=False)
 
 
 def summed_peaks(

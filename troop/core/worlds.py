@@ -30,7 +30,13 @@ from troop.config.schema import (
 from troop.core.behaviour import draw_perturbation, safe_distance_shift
 from troop.core.geometry import unit_vectors
 from troop.core.loop import clamp_at, initial_state
-from troop.core.peaks import BLOCK_VALUES, peaks_on_contour
+from troop.core.peaks import (
+    BLOCK_VALUES,
+    EXPONENT_FLOOR,
+    contour_basis,
+    exponents,
+    peaks_on_contour,
+)
 from troop.core.planners.base import CostTerms, Planner
 from troop.core.planners.contour import (
     ContourPlanner,
@@ -130,13 +136,12 @@ def start_batch(scenarios: Sequence[Scenario]) -> Batch:
 
 
 def world_chunks(counts: np.ndarray, limit: int) -> list[tuple[int, int]]:
-    """(W,) peak rows per world -> [(first, end)] runs of whole worlds, each with at most
-    `limit` rows (or one world), a world of a single row alone (leading worlds without rows
-    left out, others in any chunk)."""
+    """(W,) peak rows per world -> [(first, end)] runs of whole worlds with rows, each with at
+    most `limit` rows (or one world); leading worlds without rows are left out."""
     chunks: list[tuple[int, int]] = []
     first, total = 0, 0
     for w, count in enumerate(counts.tolist()):
-        if total and (count == 1 or total == 1 or total + count > limit):
+        if total and total + count > limit:
             chunks.append((first, w))
             first, total = w, 0
         if count == 0 and total == 0:
@@ -159,14 +164,18 @@ def peaks_by_world(
     combine: ObstacleCombine,
     dtype: type = np.float64,
 ) -> np.ndarray:
-    """`peaks_on_contour` over a flattened troop (owner (K,) sorted rows), in calls of whole
-    worlds that never take a 1-row matmul unless a world's own call would -> (R, N)."""
-    cost = np.zeros((len(positions), len(directions)))
+    """`peaks_on_contour` over a flattened troop (owner (K,) sorted rows) -> (R, N), each world's
+    rows as its own call gives them: worlds of two rows or more in calls of whole worlds (their
+    matmul rows are those of any M >= 2 matmul), worlds of a single peak row together as a
+    stack of 1-row matmuls (the path their own call takes)."""
+    cost: np.ndarray = np.zeros((len(positions), len(directions)), dtype)  # as peaks_on_contour
     counts = np.bincount(owner // m, minlength=len(positions) // m)
     edges = np.concatenate([[0], np.cumsum(counts)])
-    for first, end in world_chunks(counts, BLOCK_VALUES // len(directions)):
+    for first, end in world_chunks(
+        np.where(counts == 1, 0, counts), BLOCK_VALUES // len(directions)
+    ):
         lo, hi = first * m, end * m
-        k = slice(edges[first], edges[end])
+        k = np.flatnonzero((owner >= lo) & (owner < hi) & (counts[owner // m] > 1))
         cost[lo:hi] = peaks_on_contour(
             positions[lo:hi],
             directions,
@@ -178,6 +187,15 @@ def peaks_by_world(
             combine,
             dtype,
         )
+    single = edges[np.flatnonzero(counts == 1)]  # the one peak row of each such world
+    if len(single):
+        affine, lowest = exponents(
+            positions, radius, owner[single], peaks[single], widths[single], weights[single]
+        )
+        z = np.matmul(affine.astype(dtype)[:, None, :], contour_basis(directions, dtype))[:, 0]
+        low = lowest < EXPONENT_FLOOR  # as the world's own call: only if its row needs it
+        z[low] = np.maximum(z[low], EXPONENT_FLOOR)
+        cost[owner[single]] = np.exp(z)  # one peak: its sum and its maximum
     return cost
 
 
@@ -256,9 +274,10 @@ def advance(
     planner: ContourPlanner,
     scenario: Scenario,
     rngs: Sequence[np.random.Generator],
+    proximity: Proximity,
 ) -> Batch:
     """`loop.advance` then `loop.mark_arrivals` (pose k + 1) for every live world, each drawing
-    its own perturbation."""
+    its own perturbation; the shift's pair searches start from `proximity`, the pose's."""
     s = batch.state
     moving = ~s.arrived
     step = batch.steps[:, None] * unit_vectors(headings)
@@ -271,7 +290,9 @@ def advance(
     if perturbation.enabled:
         step += extra[:, None] * unit_vectors(headings + offsets)
     positions = s.positions + np.where(moving[:, None], step, 0.0)
-    positions = safe_distance_shift(positions, moving, scenario.safe_distance, batch.labels())
+    positions = safe_distance_shift(
+        positions, moving, scenario.safe_distance, proximity.moved(positions)
+    )
     if clamp_at(scenario, planner) is ClampAt.end:
         positions = np.clip(positions, batch.lower, batch.upper)
     arrived, arrival_step = s.arrived, s.arrival_step
@@ -300,8 +321,7 @@ def simulate_worlds(
     seen = [exact(s.world.obstacles) for s in scenarios]
     batch, k = start_batch(scenarios), 0
     while len(batch.worlds):
-        proximity: Proximity | None = batch.proximity()
-        assert proximity is not None
+        proximity = batch.proximity()
         separation = proximity.smallest()
         arrived = batch.state.arrived.reshape(-1, batch.m).all(axis=1)
         ended = np.asarray(arrived | (k >= scenario.max_steps))
@@ -310,32 +330,26 @@ def simulate_worlds(
             for i, w in enumerate(batch.worlds.tolist())
             if ended[i]
         ]
-        if ended.any():
-            batch, proximity = batch.keep(~ended), None
-        if len(batch.worlds):
-            if clamp_at(scenario, planner) is ClampAt.start:
-                clamped = np.clip(batch.state.positions, batch.lower, batch.upper)
-                batch = replace(batch, state=replace(batch.state, positions=clamped))
-                proximity = None
-            started = time.perf_counter()
-            if proximity is None:  # one tree for the planner and the separation, as the loop
-                proximity = batch.proximity()
-                separation = proximity.smallest()
-            costs = batch_costs(batch, planner.config, proximity)
-            headings = planner.contour.angles[costs.chosen]
-            seconds = (time.perf_counter() - started) / len(batch.worlds)
-            records += [
-                (
-                    w,
-                    record(
-                        batch, i, k, costs, float(separation[i]), seconds, scenarios[w], seen[w]
-                    ),
-                )
-                for i, w in enumerate(batch.worlds.tolist())
-            ]
+        batch = batch.keep(~ended) if ended.any() else batch
+        if not len(batch.worlds):
+            yield records
+            return
+        started = time.perf_counter()
+        clamping = clamp_at(scenario, planner) is ClampAt.start
+        if clamping:
+            clamped = np.clip(batch.state.positions, batch.lower, batch.upper)
+            batch = replace(batch, state=replace(batch.state, positions=clamped))
+        if clamping or ended.any():  # one search for the planner and the separation, as the loop
+            proximity = batch.proximity()
+            separation = proximity.smallest()
+        costs = batch_costs(batch, planner.config, proximity)
+        headings = planner.contour.angles[costs.chosen]
+        seconds = (time.perf_counter() - started) / len(batch.worlds)
+        for i, w in enumerate(batch.worlds.tolist()):
+            step = record(batch, i, k, costs, float(separation[i]), seconds, scenarios[w], seen[w])
+            records.append((w, step))
         yield records
-        if len(batch.worlds):
-            batch = advance(batch, headings, k, planner, scenario, rngs)
+        batch = advance(batch, headings, k, planner, scenario, rngs, proximity)
         k += 1
 
 

@@ -89,11 +89,11 @@ def test_runs_the_batch_cannot_step_exactly_are_not_batchable(
         assert batchable(config, scenario, make_planner(config.planner, scenario)) is expected
 
 
-def test_world_chunks_hold_whole_worlds_and_a_single_row_alone() -> None:
-    chunks = world_chunks(np.array([2, 3, 0, 1, 4, 4, 0]), limit=6)
-    assert chunks == [(0, 3), (3, 4), (4, 5), (5, 7)]  # worlds without rows go along
+def test_world_chunks_hold_whole_worlds() -> None:
+    chunks = world_chunks(np.array([0, 2, 3, 0, 1, 4, 4, 0]), limit=6)
+    assert chunks == [(1, 5), (5, 6), (6, 8)]  # worlds without rows go along
     assert world_chunks(np.array([0, 0]), limit=6) == []
-    assert world_chunks(np.array([1, 1, 5]), limit=6) == [(0, 1), (1, 2), (2, 3)]
+    assert world_chunks(np.array([7, 2]), limit=6) == [(0, 1), (1, 2)]
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
