@@ -3,7 +3,8 @@
     python benchmarks/sweep_launchers.py [--runs 40] [--worlds 256] [override ...]
 
 Prints, for the default recording and for record=none, each launcher's wall time and per-run
-overhead (the core-seconds a sweep spends outside its runs' own wall time, `run.json`), and the
+overhead (the core-seconds a sweep spends outside its runs' own wall time, `run.json`; for the
+batched launcher, whose runs overlap, its wall time per run), and the
 speed-up of joblib and batched over basic (targets: batched >= 10x with the default recording,
 >= 30x with record=none). Then the batched simulator alone (troop.core.worlds, no Hydra, no
 recording): agent-steps per second at 4 vehicles x `--worlds` worlds of two_groups, against
@@ -55,9 +56,12 @@ def launchers(runs: int, overrides: list[str]) -> None:
                 workers = cores if name == "joblib" else 1
                 overhead = (walls[name] * workers - in_run_seconds(folder)) / runs
                 done = len(list(folder.glob("*/run.json")))
+                about = f"overhead {overhead:.3f} core-s per run ({workers} worker(s))"
+                if name == "batched":  # its runs' walls overlap: each spans much of the batch
+                    about = f"{walls[name] / runs:.3f} s per run, all in one process"
                 print(
-                    f"{recording:>17} {name:>7}: {walls[name]:6.1f} s for {runs} runs ({done} "
-                    f"complete), overhead {overhead:.3f} core-s per run ({workers} worker(s))"
+                    f"{recording:>17} {name:>7}: {walls[name]:6.1f} s for {runs} runs "
+                    f"({done} complete), {about}"
                 )
         for name in ("joblib", "batched"):
             target = f" (target {TARGETS[recording]:.0f}x)" if name == "batched" else ""

@@ -19,7 +19,13 @@ def draw_perturbation(
     dtheta = 2 pi (2U - 1);  U ~ U[0, 1). Both draws happen for every vehicle every step, so the
     stream does not depend on which vehicles have arrived.
     """
-    u = rng.random((2, len(steps)))
+    return perturbation_of(rng.random((2, len(steps))), steps, config)
+
+
+def perturbation_of(
+    u: np.ndarray, steps: np.ndarray, config: PerturbationConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """`draw_perturbation` of the (2, m) draws U already made (many worlds' side by side)."""
     if config.side is PerturbationSide.symmetric:
         u = 2.0 * u - 1.0
     return config.fraction * steps * u[0], 2.0 * np.pi * u[1]

@@ -27,7 +27,7 @@ from troop.config.schema import (
     EscapeStrategy,
     ObstacleCombine,
 )
-from troop.core.behaviour import draw_perturbation, safe_distance_shift
+from troop.core.behaviour import perturbation_of, safe_distance_shift
 from troop.core.geometry import unit_vectors
 from troop.core.loop import clamp_at, initial_state
 from troop.core.peaks import (
@@ -282,11 +282,8 @@ def advance(
     moving = ~s.arrived
     step = batch.steps[:, None] * unit_vectors(headings)
     perturbation = planner.perturbation
-    draws = [
-        draw_perturbation(rngs[w], batch.steps[batch.rows(i)], perturbation)
-        for i, w in enumerate(batch.worlds)
-    ]
-    extra, offsets = (np.concatenate(parts) for parts in zip(*draws, strict=True))
+    draws = np.concatenate([rngs[w].random((2, batch.m)) for w in batch.worlds], axis=1)
+    extra, offsets = perturbation_of(draws, batch.steps, perturbation)  # draw_perturbation's
     if perturbation.enabled:
         step += extra[:, None] * unit_vectors(headings + offsets)
     positions = s.positions + np.where(moving[:, None], step, 0.0)
