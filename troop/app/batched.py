@@ -149,21 +149,21 @@ class Launch:
 
 
 def launch(
-    launch: Launch, job_overrides: Sequence[Sequence[str]], initial_job_idx: int, batch_size: int
+    setup: Launch, job_overrides: Sequence[Sequence[str]], initial_job_idx: int, batch_size: int
 ) -> list[JobReturn]:
     """Hydra's Launcher.launch: every job, its JobReturn in the order given."""
     setup_globals()
-    config = launch.config
+    config = setup.config
     configure_log(config.hydra.hydra_logging, config.hydra.verbose)
     Path(str(config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
     returns: dict[int, JobReturn] = {}
-    loader = launch.context.config_loader
+    loader = setup.context.config_loader
     assert isinstance(loader, SeedGroups)  # the launcher's setup put it there
     for group in seed_groups(job_overrides):
-        configs = [loader.job(config, job_overrides[i], initial_job_idx + i) for i in group]
         for start in range(0, len(group), batch_size):
-            chunk = run_group(launch, configs[start : start + batch_size])
-            returns.update(zip(group[start : start + batch_size], chunk, strict=True))
+            indices = group[start : start + batch_size]
+            configs = [loader.job(config, job_overrides[i], initial_job_idx + i) for i in indices]
+            returns.update(zip(indices, run_group(setup, configs), strict=True))
     return [returns[i] for i in range(len(job_overrides))]
 
 
@@ -174,19 +174,19 @@ def batchable_jobs(configs: Sequence[DictConfig]) -> bool:
     return len(configs) > 1 and not hydra.job.chdir and not hydra.job.env_set
 
 
-def run_group(launch: Launch, configs: Sequence[DictConfig]) -> list[JobReturn]:
+def run_group(setup: Launch, configs: Sequence[DictConfig]) -> list[JobReturn]:
     """The jobs of a group (configs of one group), batched when they can be."""
     if not batchable_jobs(configs):
-        return [run_alone(launch, config) for config in configs]
+        return [run_alone(setup, config) for config in configs]
     from troop.app.batched_runs import BatchJob, begin, run_batch  # numpy: once jobs run
 
     returns: dict[int, JobReturn] = {}
     jobs = []
     for position, config in enumerate(configs):
-        begun = begin_job(launch, config)
+        begun = begin_job(setup, config)
 
         def done(outcome: str, position: int = position, begun: Begun = begun) -> None:
-            returns[position] = end_job(launch, begun, outcome)
+            returns[position] = end_job(setup, begun, outcome)
 
         job = BatchJob(
             begun.task_cfg,
@@ -200,16 +200,16 @@ def run_group(launch: Launch, configs: Sequence[DictConfig]) -> list[JobReturn]:
     return [returns[i] for i in range(len(configs))]
 
 
-def run_alone(launch: Launch, config: DictConfig) -> JobReturn:
+def run_alone(setup: Launch, config: DictConfig) -> JobReturn:
     """One job as the basic launcher runs it."""
     job_return = run_job(
-        hydra_context=launch.context,
-        task_function=launch.task_function,
+        hydra_context=setup.context,
+        task_function=setup.task_function,
         config=config,
         job_dir_key="hydra.sweep.dir",
         job_subdir_key="hydra.sweep.subdir",
     )
-    configure_log(launch.config.hydra.hydra_logging, launch.config.hydra.verbose)
+    configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
     return job_return
 
 
@@ -222,7 +222,7 @@ class Begun:
     ret: JobReturn
 
 
-def begin_job(launch: Launch, config: DictConfig) -> Begun:
+def begin_job(setup: Launch, config: DictConfig) -> Begun:
     """Hydra's run_job up to the task: the output folder, the job's logging (run.log), .hydra/
     and on_job_start."""
     previous = HydraConfig.instance().cfg
@@ -251,12 +251,12 @@ def begin_job(launch: Launch, config: DictConfig) -> Begun:
         _save_config(task_cfg, "config.yaml", hydra_output)
         _save_config(hydra_cfg, "hydra.yaml", hydra_output)
         _save_config(config.hydra.overrides.task, "overrides.yaml", hydra_output)
-    launch.context.callbacks.on_job_start(config=config, task_function=launch.task_function)
+    setup.context.callbacks.on_job_start(config=config, task_function=setup.task_function)
     HydraConfig.instance().cfg = previous
     return Begun(config, task_cfg, ret)
 
 
-def end_job(launch: Launch, begun: Begun, outcome: str) -> JobReturn:
+def end_job(setup: Launch, begun: Begun, outcome: str) -> JobReturn:
     """Hydra's run_job from the task's end: the outcome in run.log (and a progress line on a
     terminal, as `troop.app.jobs` writes them), on_job_end."""
     from troop.app.jobs import report
@@ -274,7 +274,7 @@ def end_job(launch: Launch, begun: Begun, outcome: str) -> JobReturn:
     ret.status = JobStatus.COMPLETED
     ret.task_name = JobRuntime.instance().get("name")
     _flush_loggers()
-    launch.context.callbacks.on_job_end(config=config, job_return=ret)
+    setup.context.callbacks.on_job_end(config=config, job_return=ret)
     HydraConfig.instance().cfg = previous
-    configure_log(launch.config.hydra.hydra_logging, launch.config.hydra.verbose)
+    configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
     return ret
