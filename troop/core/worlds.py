@@ -8,8 +8,9 @@ arrived or max_steps), so every world yields exactly the StepRecords `troop.core
 yields for it alone (`batchable` says which runs this holds for).
 
 Bit-identity: a row of an M >= 2 matmul is the same whatever M, but a 1-row matmul takes
-another BLAS path; each kernel call therefore holds whole worlds, and a world with a single
-peak row gets a call of its own, as its run alone does (`peaks_by_world`).
+another BLAS path: kernel calls hold whole worlds, and the worlds with a single peak row are
+evaluated as a stack of 1-row matmuls, as their runs alone are (`peaks_by_world`). Sums keep
+each run's order (pairs sorted by world, then vehicle).
 """
 
 from __future__ import annotations
@@ -92,21 +93,22 @@ class Batch:
     def keep(self, kept: np.ndarray) -> Batch:
         """Only the live worlds where `kept` (W,) is True."""
         rows = np.repeat(kept, self.m)
-        s = self.state
-        state = TroopState(
-            s.positions[rows],
-            s.displacement[rows],
-            s.headings[rows],
-            s.arrived[rows],
-            s.arrival_step[rows],
-        )
         return Batch(
             self.worlds[kept],
             self.m,
-            state,
+            state_rows(self.state, rows),
             *(a[rows] for a in (self.targets, self.steps, self.lower, self.upper)),
             *(a[rows] for a in (self.centres, self.widths, self.weights)),
         )
+
+
+def state_rows(state: TroopState, rows: slice | np.ndarray) -> TroopState:
+    """The troop of some rows (a slice: views)."""
+    s = state
+    return TroopState(
+        s.positions[rows], s.displacement[rows], s.headings[rows], s.arrived[rows],
+        s.arrival_step[rows],
+    )  # fmt: skip
 
 
 def start_batch(scenarios: Sequence[Scenario]) -> Batch:
@@ -361,14 +363,8 @@ def record(
     seen: Perception,
 ) -> StepRecord:
     """Pose k of the i-th live world, with its rows of the batch's costs (None: its last)."""
-    rows, s = batch.rows(i), batch.state
-    state = TroopState(
-        s.positions[rows],
-        s.displacement[rows],
-        s.headings[rows],
-        s.arrived[rows],
-        s.arrival_step[rows],
-    )
+    rows = batch.rows(i)
+    state = state_rows(batch.state, rows)
     terms = None
     if costs is not None:
         terms = CostTerms(
