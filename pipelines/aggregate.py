@@ -36,7 +36,14 @@ from pipelines.integrity import mismatch, read_recorded
 from pipelines.metrics import cached_metrics
 from pipelines.read import LogError
 from troop.atomic import file_digest, write_atomically
-from troop.log_contract import COMPLETE, DONE_FILE, FAILED_FILE, INCOMPLETE, LOG_FILE
+from troop.log_contract import (
+    COMPLETE,
+    DONE_FILE,
+    FAILED_FILE,
+    INCOMPLETE,
+    LOG_FILE,
+    UNLOGGED,
+)
 
 NUMERIC = (
     "steps",
@@ -135,6 +142,9 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     failure = read_failure(folder)
     if failure is not None:
         return {**row, **composed(folder, swept), "status": "failed", "reason": failure}
+    if unlogged(folder):
+        reason = "record.mcap=false: the run wrote no log to summarise"
+        return {**row, **composed(folder, swept), "status": UNLOGGED, "reason": reason}
     try:
         verified, summary = verified_metrics(folder)
     except LogError as error:  # failed; incomplete if it stopped before its first step
@@ -158,6 +168,14 @@ def composed(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     values = {key: swept_value(lookup(config, key), swept[key]) for key in swept}
     name = lookup(config, "scenario.name")
     return {**values, **({} if name is None else {"scenario": name}), "verified": False}
+
+
+def unlogged(folder: Path) -> bool:
+    """A finished run (its run.json is there) whose config told it to write no run.mcap."""
+    config = read_yaml(folder / ".hydra" / "config.yaml")
+    wanted = lookup(config, "record.mcap") if isinstance(config, dict) else None
+    recorded = read_recorded(folder)
+    return wanted is False and recorded.outputs is not None and LOG_FILE not in recorded.outputs
 
 
 def swept_value(logged: Any, override: Any) -> Any:
@@ -215,6 +233,7 @@ def summarise(group: pd.DataFrame) -> dict[str, Any]:
         "complete": len(complete),
         "incomplete": int((group["status"] == INCOMPLETE).sum()),
         "failed": int((group["status"] == "failed").sum()),
+        "unlogged": int((group["status"] == UNLOGGED).sum()),
     }
     for name in RATES:
         hits = int(complete[name].astype(bool).sum()) if name in complete else 0
@@ -328,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
     except LogError as error:
         print(f"pipelines.aggregate: error: {error}", file=sys.stderr)
         return 1
-    bad = runs[runs["status"] != COMPLETE]
+    bad = runs[~runs["status"].isin([COMPLETE, UNLOGGED])]
     print(f"{len(runs)} runs: {len(runs) - len(bad)} complete, {len(summary)} settings")
     for _, row in bad.iterrows():
         print(f"  {row['status']}: {row['run']}: {row['reason']}")

@@ -94,6 +94,7 @@ STATUS_FIELDS = ("status", "steps", "reason")  # COMPLETE or INCOMPLETE, K, why 
 COMPLETE, INCOMPLETE = "complete", "incomplete"  # troop.status `status`
 ALL_ARRIVED, MAX_STEPS = "all arrived", "max_steps"  # troop.status `reason` of a complete run
 FAILED = "failed"  # the aggregate's status of a run without a readable log (or a failed job)
+UNLOGGED = "unlogged"  # the aggregate's status of a finished run told to write no log (record.mcap)
 
 # --- tables and figures the pipelines write -------------------------------------------------
 RUNS_TABLE, SUMMARY_TABLE = "runs", "summary"  # .parquet and .csv in a sweep folder

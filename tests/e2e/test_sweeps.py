@@ -61,6 +61,19 @@ def test_a_failing_job_does_not_lose_the_others(cli: Cli) -> None:
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs the [ray] extra")
+def test_a_sweep_without_logs_is_complete_not_failed(cli: Cli) -> None:
+    """record.mcap=false writes no run.mcap by request: such runs are complete, never failed,
+    and stay out of the rates (status `unlogged`); a logged run beside them is summarised."""
+    result = cli.sweep("seed=0", "record.mcap=true,false", *QUICK)
+    assert result.returncode == 0, result.stderr
+    assert "2 of 2 complete (1 without a log: record.mcap=false), 0 failed" in result.stdout
+    runs = runs_table(cli.sweep_dir).set_index("record.mcap")
+    assert runs.loc[False, "status"] == "unlogged" and runs.loc[True, "status"] == "complete"
+    summary = pd.read_csv(cli.sweep_dir / "summary.csv").set_index("record.mcap")
+    assert summary.loc[False, "unlogged"] == 1 and summary.loc[False, "complete"] == 0
+    assert summary.loc[True, "complete"] == 1
+
+
 def test_a_small_ray_sweep_on_a_local_ray(cli: Cli) -> None:
     """The same runs as the basic launcher, and the local Ray that troop starts (no address
     given) listens on 127.0.0.1 only: GCS, raylet, workers, agents and the dashboard."""

@@ -33,9 +33,9 @@ from troop.app import ray_local, signals
 from troop.atomic import write_json
 from troop.config.rules import safe_name
 from troop.errors import ConfigError
+from troop.log_contract import COMPLETE, INCOMPLETE, LOG_FILE, RECORDING_FILE, RUN_OUTPUTS, UNLOGGED
 from troop.log_contract import DONE_FILE as DONE
 from troop.log_contract import FAILED_FILE as FAILED
-from troop.log_contract import LOG_FILE, RECORDING_FILE, RUN_OUTPUTS
 
 SWEEP = "sweep.json"
 USED = (LOG_FILE, RECORDING_FILE, *RUN_OUTPUTS, DONE, FAILED, SWEEP)  # an earlier run's files
@@ -292,7 +292,7 @@ def finish_sweep(failures_exit: bool = True) -> None:
         print(f"troop: error: aggregating sweep {folder}: {error}", file=sys.stderr)
         sys.exit(1)
     rows = [row for _, row in runs.iterrows() if was_started(Path(row["run"]), row["status"])]
-    bad = [row for row in rows if row["status"] != "complete"]
+    bad = [row for row in rows if row["status"] not in (COMPLETE, UNLOGGED)]
     shown = f", {figure.relative_to(folder)}" if figure else ""
     statuses = [row["status"] for row in rows]
     summary_line = totals(folder, statuses) + skipped_clause(runs, started)
@@ -307,7 +307,7 @@ def skipped_clause(runs: Any, started_ns: int) -> str:
     """' (N skipped: ...)' for the complete jobs this sweep found done (their run.json is older
     than the sweep: a job is skipped only when it holds a complete run of its own config)."""
     skipped = 0
-    for run in runs.loc[runs["status"] == "complete", "run"]:
+    for run in runs.loc[runs["status"].isin([COMPLETE, UNLOGGED]), "run"]:
         try:
             skipped += (Path(run) / DONE).stat().st_mtime_ns < started_ns
         except OSError:
@@ -330,11 +330,13 @@ def totals(folder: Path, statuses: list[str]) -> str:
         jobs = int(json.loads((folder / SWEEP).read_text())["jobs"])
     except (OSError, ValueError, KeyError, TypeError):
         jobs = 0
-    complete, incomplete = statuses.count("complete"), statuses.count("incomplete")
+    unlogged = statuses.count(UNLOGGED)
+    complete, incomplete = statuses.count(COMPLETE) + unlogged, statuses.count(INCOMPLETE)
     failed = len(statuses) - complete - incomplete
     total = max(jobs, len(statuses))
+    without = f" ({unlogged} without a log: record.mcap=false)" if unlogged else ""
     return (
-        f"{complete} of {total} complete, {failed} failed, {incomplete} incomplete, "
+        f"{complete} of {total} complete{without}, {failed} failed, {incomplete} incomplete, "
         f"{total - len(statuses)} not started"
     )
 
