@@ -54,6 +54,17 @@ def test_rate_with_wilson_interval_ignores_failed_runs() -> None:
     assert low[0] == pytest.approx(0.0, abs=1e-12) and high[0] == pytest.approx(0.2775, abs=1e-4)
 
 
+def test_wilson_interval_holds_the_rate_exactly() -> None:
+    """0 of n starts at 0 and n of n ends at 1 exactly (rounding once gave 1 - 1e-16 for 10 of
+    10: a negative error bar, which matplotlib refuses); NaN stays NaN where n = 0."""
+    n = np.arange(1.0, 200.0)
+    for hits in (np.zeros_like(n), n, np.floor(n / 3)):
+        low, high = wilson(hits, n)
+        assert (low <= hits / n).all() and (hits / n <= high).all()
+    assert wilson(0.0, 3.0)[0] == 0.0 and wilson(10.0, 10.0)[1] == 1.0
+    assert np.isnan(wilson(0.0, 0.0)).all()
+
+
 def test_mean_with_t_interval() -> None:
     rows, boolean = complete_rows(sweep_table(), "makespan", BY, Path("t"))
     assert not boolean
