@@ -48,6 +48,7 @@ N_DIRECTIONS = 72
 N_OBSTACLES = 8
 MOVING_VEHICLES = 1000  # the size of the moving-obstacle rows
 MOVING_OBSTACLES = 100
+EXP_VALUES = 1 << 23  # the largest buffer the bare exponential is timed over (64 MiB)
 AREA_PER_OBSTACLE = 100.0  # the dense rows: one obstacle per 100 square units of workspace
 
 
@@ -122,7 +123,10 @@ def evaluated_peaks(record: StepRecord, planner: object) -> tuple[int, int]:
 
 
 def bare_exp_ms(values: int, repeats: int = 7, dtype: type = np.float64) -> float:
-    """Best ms of np.exp over `values` values into a warm preallocated buffer."""
+    """Best ms of np.exp over `values` values into a warm preallocated buffer (timed over at
+    most EXP_VALUES of them and scaled: exp's cost is linear, the buffer stays small)."""
+    if values > EXP_VALUES:
+        return bare_exp_ms(EXP_VALUES, repeats, dtype) * values / EXP_VALUES
     x = (-np.random.default_rng(0).random(values) * 10.0).astype(dtype)
     out = np.empty_like(x)
     np.exp(x, out=out)
