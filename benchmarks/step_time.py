@@ -16,7 +16,7 @@ contour must pay; `ratio` says how close it comes (for every planner against the
 `vs today` is the row's step over today's (full knowledge, static obstacles) at the same size
 with the same planner; `agent-steps/s` is vehicles per second of step. `peaks/veh` counts the
 peaks a sampling planner actually evaluates per vehicle (obstacles kept by the cutoff plus
-neighbour pairs; median over the timed steps), `evaluated` is the bare exponentials of those
+neighbour pairs, at the last timed step), `evaluated` is the bare exponentials of those
 peaks times N in the precision used (float32 for neighbours, and for obstacles with
 `planner.precision=float32`), `eval ratio` the step over it. `--planners` names options of the
 `planner` group (default: paper alone). BLAS runs on one thread (OPENBLAS_NUM_THREADS=1 unless
@@ -81,7 +81,7 @@ def planner_overrides(planner: str) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class Timing:
-    """A row's median step and the peaks it evaluated (per step, median over the steps)."""
+    """A row's median step and the peaks it evaluated (at its last step)."""
 
     ms: float
     obstacle_peaks: float  # (vehicle, obstacle) pairs kept by the cutoff
@@ -90,22 +90,21 @@ class Timing:
 
 
 def step_ms(row: Row, steps: int) -> Timing:
-    """Median ms per whole step of the loop over `steps` steps after one warm-up step (the
-    peaks are counted between steps, off the clock, and no record is kept)."""
+    """Median ms per whole step of the loop over `steps` steps after one warm-up step, and the
+    peaks evaluated at the last of them (counted after the clock stops: counting between steps
+    slowed the steps, by 10x at 100,000 vehicles)."""
     config = compose_config(*row.config_overrides())
     scenario = build_scenario(config.scenario, config.seed)
     records = run_steps(config, scenario, make_planner(config.planner, scenario))
-    seconds: list[float] = []
-    peaks: list[tuple[int, int]] = []
-    resumed = time.perf_counter()
+    stamps: list[float] = []
+    kept: list[StepRecord] = []  # the latest record only
     for record in itertools.islice(records, steps + 2):
-        seconds.append(time.perf_counter() - resumed)
-        peaks.append(evaluated_peaks(record, config.planner))
-        resumed = time.perf_counter()
+        stamps.append(time.perf_counter())
+        kept[:] = [record]
     records.close()
-    counts = np.median(peaks[2:], axis=0)
     single = getattr(config.planner, "precision", Precision.float64) is Precision.float32
-    return Timing(1e3 * float(np.median(seconds[2:])), *counts, single)
+    ms = 1e3 * float(np.median(np.diff(stamps)[1:]))
+    return Timing(ms, *evaluated_peaks(kept[0], config.planner), single)
 
 
 def evaluated_peaks(record: StepRecord, planner: object) -> tuple[int, int]:
