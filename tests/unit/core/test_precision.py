@@ -22,7 +22,7 @@ DIRECTIONS = contour_directions(72)
 def test_goal_distance_in_float32_within_its_bound() -> None:
     """A vehicle at (300, 400), its goal at the origin, r = 1: at theta = 0 the contour point is
     (301, 400), g = sqrt(250601) = 500.6006...; every direction within
-    2^-23 (||d|| + r)^2 / g + 2^-24 g of float64 (about 3e-5 here)."""
+    2^-23 (||d|| + r)^2 / g + 2^-24 g of float64 (about 9e-5 here)."""
     position, goal = np.array([[300.0, 400.0]]), np.zeros((1, 2))
     exact = goal_cost(position, DIRECTIONS, 1.0, goal, GoalCost.distance)
     single = goal_cost(position, DIRECTIONS, 1.0, goal, GoalCost.distance, dtype=np.float32)
