@@ -16,8 +16,8 @@ def wilson(successes: np.ndarray | float, n: np.ndarray | float) -> tuple[np.nda
         denominator = 1 + Z95**2 / n
         centre = (rate + Z95**2 / (2 * n)) / denominator
         half = Z95 * np.sqrt(rate * (1 - rate) / n + Z95**2 / (4 * n**2)) / denominator
-    # the interval holds the rate exactly: rounding would put 10 of 10's upper end at 1 - 1e-16
-    return np.fmin(centre - half, rate), np.fmax(centre + half, rate)
+    # the interval holds the rate (NaN stays NaN): rounding would put 10 of 10's upper end at 1 - 1e-16
+    return np.minimum(centre - half, rate), np.maximum(centre + half, rate)
 
 
 def t_half_width(std: np.ndarray | float, n: np.ndarray | float) -> np.ndarray:
