@@ -19,12 +19,15 @@ scenario:  # the values every scenario starts from; each scenario file lists wha
     n_vehicles: 0              # > 0: generate starts and goals instead of listing them
     n_groups: 4                # goal areas along the top; vehicle i belongs to group i % n_groups
     spacing: 2.0               # between start slots and between goal slots
+    kind: shuffled             # shuffled starts (swarm) or crossing flows (crowd)
+    goal_spacing: null         # crossing: between goal slots; null: spacing
   step_range: [0.1, 0.2]       # lambda_i ~ U[lo, hi] ("random velocities"); [a, a]: equal speeds
   vehicle_radius: 0.25         # two vehicles touch below two radii
   safe_distance: 0.8           # Step 10: closer pairs are shifted apart; 0 switches it off
   goal_tolerance: 1.0          # arrived within this distance; null: never stop
   core_radius: 1.0             # an obstacle's core: distance to its centre < core_radius * v_i
-  max_steps: 1000
+  max_steps: 1000              # null: ceil(2 * the longest start-goal distance / step_range[0])
+  safe_passes: 1               # Step 10's shift repeated (to no pair closer) at most this often
   dt: 0.1                      # sample time T: the log time of step k is k * dt
   clamp_at: end                # clamp into the workspace at the end of a step, or at its start
   obstacles:

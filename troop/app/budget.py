@@ -28,6 +28,7 @@ from troop.config.schema import (
     Viewer,
 )
 from troop.core.planners import decision_width
+from troop.core.scenario import max_steps_bound
 from troop.errors import UserError
 
 FORCE = "TROOP_FORCE"  # =1: run even when the estimate exceeds the available memory
@@ -110,7 +111,7 @@ def estimate(config: Config) -> list[Term]:
     terms += world_terms(config, vehicles, obstacles)
     values = c * directions * 4  # goal, obstacle, neighbour, composite
     if record.rrd or record.viewer is not Viewer.none:
-        block = min(record.block_steps, scenario.max_steps)
+        block = min(record.block_steps, max_steps_bound(scenario))
         terms.append(
             Term(
                 f"Rerun: {c} cost vehicles x {directions} directions, blocks of {block} steps",
@@ -119,7 +120,7 @@ def estimate(config: Config) -> list[Term]:
             )
         )
     if record.mcap and record.metrics:
-        steps = ("scenario.max_steps", scenario.max_steps)
+        steps = ("scenario.max_steps", max_steps_bound(scenario))
         terms += [
             Term(
                 f"metrics: {c} cost vehicles x {directions} directions x {steps[1]} steps",
@@ -160,7 +161,7 @@ def world_terms(
                 (obstacles,) if shared else (vehicles, obstacles),
             )
         )
-    steps = config.scenario.max_steps
+    steps = max_steps_bound(config.scenario)
     if config.scenario.obstacles.motion is not ObstacleMotion.static:
         terms.append(
             Term(

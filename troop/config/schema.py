@@ -34,6 +34,7 @@ from troop.errors import ConfigError
 LOG_SECONDS = 1e9  # max_steps * dt: the log's clock (ns after 2000-01-01) stays inside int64
 MAX_TRIES = 10**9  # obstacle placement draws (a time budget also stops it: troop.core.scenario)
 MAX_SIDES = 1024  # vertices of each obstacle polygon (planner=orca)
+MAX_PASSES = 1000  # safe-distance passes per step (scenario.safe_passes)
 
 
 class ObstacleCombine(Enum):
@@ -214,6 +215,12 @@ class ObstaclesConfig:
     # ~ U[lo, hi], drawn per obstacle (constant_velocity) or per obstacle and step (random_walk)
 
 
+class LayoutKind(Enum):
+    shuffled = "shuffled"  # starts anywhere along the bottom, goal areas side by side on top
+    crossing = "crossing"  # each group starts in a column and parks in its neighbour's
+    # (troop.core.crossing: the flows cross; goal slots dealt by expected arrival)
+
+
 @dataclass
 class LayoutConfig:
     """Starts and goals generated from the seed (for large troops)."""
@@ -221,6 +228,8 @@ class LayoutConfig:
     n_vehicles: int = field(metadata=rules(at_least(0), counted))  # 0: listed instead
     n_groups: int  # goal areas along the top edge; vehicle i belongs to group i % n_groups
     spacing: float  # distance between neighbouring start slots and goal slots
+    kind: LayoutKind  # shuffled (scenario=swarm) or crossing (=crowd)
+    goal_spacing: float | None  # crossing: between goal slots (null: spacing)
 
     def check(self, key: str) -> None:
         if self.n_vehicles == 0:
@@ -229,6 +238,9 @@ class LayoutConfig:
         if self.n_groups > self.n_vehicles:
             raise ConfigError(f"{key}.n_groups", f"<= n_vehicles={self.n_vehicles}", self.n_groups)
         positive(self.spacing, f"{key}.spacing")
+        optional(positive)(self.goal_spacing, f"{key}.goal_spacing")
+        if self.goal_spacing is not None and self.kind is not LayoutKind.crossing:
+            raise ConfigError(f"{key}.goal_spacing", "null unless kind=crossing", self.goal_spacing)
 
 
 @dataclass
@@ -248,15 +260,20 @@ class ScenarioConfig:
     goal_tolerance: float | None = field(metadata=rules(optional(positive)))  # arrived within
     # this distance (null: never stop)
     core_radius: float = field(metadata=rules(nonnegative))  # core: distance < this * v_i
-    max_steps: int = field(metadata=rules(at_least(1), counted))
+    max_steps: int | None = field(metadata=rules(optional(at_least(1)), optional(counted)))
+    # null: derived, ceil(2 * the longest start-to-goal distance / step_range[0])
+    # (troop.core.scenario.derived_max_steps)
     dt: float = field(metadata=rules(positive))  # sample time T: log time of step k is k*dt
     clamp_at: ClampAt
     obstacles: ObstaclesConfig
+    safe_passes: int = field(metadata=rules(at_least(1), at_most(MAX_PASSES)))
+    # Step 10's shift repeated until no pair is closer than safe_distance, at most this many
+    # times (1: the paper's single pass; troop.core.crowding)
 
     def check(self, key: str) -> None:
         """A listed troop needs a workspace, starts, goals and a goal per start; a generated
         layout lists none of them; the log's clock holds max_steps * dt."""
-        if self.max_steps * self.dt > LOG_SECONDS:
+        if self.max_steps is not None and self.max_steps * self.dt > LOG_SECONDS:
             raise ConfigError(
                 f"{key}.max_steps",
                 f"max_steps * dt <= {LOG_SECONDS:g} s (dt={self.dt}: the log's clock)",
@@ -352,7 +369,8 @@ class Config:
 def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     """The resolved config as logged and digested: options added after the first logs are left
     out while they are off, so that a run that does not use them keeps its bytes (run.mcap,
-    digests, recording ids). Off: `sensing` at full knowledge, obstacles static, no escape."""
+    digests, recording ids). Off: `sensing` at full knowledge, obstacles static, no escape, one
+    safe-distance pass, the shuffled layout."""
     logged = dict(resolved)
     planner = logged.get("planner")
     if isinstance(planner, dict) and escape_off(planner.get("escape")):
@@ -368,7 +386,14 @@ def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     obstacles = scenario.get("obstacles")
     if isinstance(obstacles, dict) and obstacles.get("motion") == ObstacleMotion.static.value:
         kept = {k: v for k, v in obstacles.items() if k not in ("motion", "speed_range")}
-        logged["scenario"] = {**scenario, "obstacles": kept}
+        scenario = {**scenario, "obstacles": kept}
+    if scenario.get("safe_passes") == 1:
+        scenario = {k: v for k, v in scenario.items() if k != "safe_passes"}
+    layout = scenario.get("layout")
+    if isinstance(layout, dict) and layout.get("kind") == LayoutKind.shuffled.value:
+        kept = {k: v for k, v in layout.items() if k not in ("kind", "goal_spacing")}
+        scenario = {**scenario, "layout": kept}
+    logged["scenario"] = scenario
     return logged
 
 

@@ -14,10 +14,12 @@ from troop.config.schema import (
     BoxConfig,
     ClampAt,
     LayoutConfig,
+    LayoutKind,
     ObstacleMotion,
     ObstaclesConfig,
     ScenarioConfig,
 )
+from troop.core.crossing import Blocks, blocks, crossing_band, crossing_layout
 from troop.core.motion import ObstacleTrack
 from troop.core.planners.base import Contour
 from troop.core.seeding import stream
@@ -44,6 +46,7 @@ class Scenario:
     max_steps: int
     dt: float
     clamp_at: ClampAt
+    safe_passes: int = 1  # Step 10's shift at most this many times a step (troop.core.crowding)
 
     @property
     def n_vehicles(self) -> int:
@@ -52,7 +55,15 @@ class Scenario:
 
 def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     """The scenario for `seed`. Raises ScenarioError when it cannot be built."""
-    if config.layout.n_vehicles > 0:
+    low, high = config.step_range
+    m = config.layout.n_vehicles or len(config.starts)
+    steps = stream(seed, "speeds").uniform(low, high, size=m)
+    if config.layout.kind is LayoutKind.crossing and config.layout.n_vehicles > 0:
+        check_extent(blocks(config.layout))
+        workspace, starts, goals, vehicle_goal, targets = crossing_layout(
+            config.layout, steps, stream(seed, "layout")
+        )
+    elif config.layout.n_vehicles > 0:
         workspace, starts, goals, vehicle_goal, targets = generated_layout(
             config.layout, stream(seed, "layout")
         )
@@ -66,7 +77,7 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     check_steps(workspace, list(config.step_range))
     check_inside(workspace, starts, "scenario.starts")
     check_inside(workspace, goals, "scenario.goals")
-    region = workspace if config.obstacles.region is None else box(config.obstacles.region)
+    region = obstacle_region(config, workspace)
     if not workspace.contains(np.stack([region.lower, region.upper])).all():
         raise ScenarioError(
             f"scenario.obstacles.region: expected a box inside the workspace "
@@ -80,8 +91,6 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
         config.core_radius,
         stream(seed, "obstacles"),
     )
-    low, high = config.step_range
-    steps = stream(seed, "speeds").uniform(low, high, size=len(starts))
     return Scenario(
         name=config.name,
         world=World(workspace, obstacles, track(config.obstacles, workspace, obstacles, seed)),
@@ -95,10 +104,59 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
         safe_distance=config.safe_distance,
         goal_tolerance=config.goal_tolerance,
         core_radius=config.core_radius,
-        max_steps=config.max_steps,
+        max_steps=derived_max_steps(starts, targets, low)
+        if config.max_steps is None
+        else config.max_steps,
         dt=config.dt,
         clamp_at=config.clamp_at,
+        safe_passes=config.safe_passes,
     )
+
+
+SLACK = 2.0  # derived max_steps: this many times the slowest vehicle's time on the longest line
+
+
+def derived_max_steps(starts: np.ndarray, targets: np.ndarray, slowest: float) -> int:
+    """(m, D) starts and targets, the smallest step lambda_lo -> ceil(SLACK * D / lambda_lo),
+    D the longest start-to-target distance (at least 1 step)."""
+    longest = float(np.max(np.linalg.norm(targets - starts, axis=1)))
+    return max(1, math.ceil(SLACK * longest / slowest))
+
+
+def max_steps_bound(config: ScenarioConfig) -> int:
+    """An upper bound on the scenario's max_steps from its config alone (no arrays: the memory
+    budget reads it before the scenario is built): max_steps when given, else the derivation
+    over the workspace's diagonal (the crossing layout's: troop.core.crossing.blocks)."""
+    if config.max_steps is not None:
+        return config.max_steps
+    if config.layout.n_vehicles > 0 and config.layout.kind is LayoutKind.crossing:
+        longest = blocks(config.layout).longest()
+    elif config.layout.n_vehicles > 0:
+        longest = math.hypot(*shuffled_extent(config.layout))
+    else:
+        assert config.workspace is not None  # the config's rules require one without a layout
+        longest = math.dist(config.workspace.lower, config.workspace.upper)
+    return max(1, math.ceil(SLACK * longest / config.step_range[0]))
+
+
+def check_extent(b: Blocks) -> None:
+    """The crossing layout's workspace stays within troop's bound on coordinates."""
+    reach = max(b.width, b.height) / 2
+    if reach > LIMIT:
+        raise ScenarioError(
+            f"scenario.layout: the generated workspace reaches +-{reach:g}, beyond troop's "
+            f"bound on coordinates +-{LIMIT:g}; expected fewer vehicles or a smaller spacing"
+        )
+
+
+def obstacle_region(config: ScenarioConfig, workspace: Workspace) -> Workspace:
+    """Where random obstacles fall: obstacles.region, else the crossing layout's crossing band,
+    else the workspace."""
+    if config.obstacles.region is not None:
+        return box(config.obstacles.region)
+    if config.layout.n_vehicles > 0 and config.layout.kind is LayoutKind.crossing:
+        return crossing_band(blocks(config.layout))
+    return workspace
 
 
 def track(
@@ -210,6 +268,16 @@ def place_obstacles(
     )
 
 
+def shuffled_extent(layout: LayoutConfig) -> tuple[float, float]:
+    """The square workspace's sides that `generated_layout` sizes for the troop."""
+    m, g, s = layout.n_vehicles, layout.n_groups, layout.spacing
+    group_cols = math.ceil(math.sqrt(math.ceil(m / g)))
+    rows = math.ceil(m / (group_cols * g))
+    band = max(rows, math.ceil(math.ceil(m / g) / group_cols)) * s
+    side = max(group_cols * g * s, 3 * band + 4 * s)
+    return side, side
+
+
 def generated_layout(
     layout: LayoutConfig, rng: np.random.Generator
 ) -> tuple[Workspace, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -226,8 +294,7 @@ def generated_layout(
     cols = group_cols * g
     rows = math.ceil(m / cols)
     group_rows = math.ceil(per_group / group_cols)
-    band = max(rows, group_rows) * s
-    side = max(cols * s, 3 * band + 4 * s)
+    side = shuffled_extent(layout)[0]
     if side / 2 > LIMIT:
         raise ScenarioError(
             f"scenario.layout: the generated workspace reaches +-{side / 2:g}, beyond troop's "

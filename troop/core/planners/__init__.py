@@ -3,9 +3,9 @@
 `PLANNERS` names each planner's config schema and how to build it: the app registers every schema
 with Hydra (as `<name>_planner_schema`, which the `planner` group's options extend) and
 `make_planner` builds, for one run of a scenario, the planner that a composed config's schema
-names. A planner that needs the run's facts (the vehicles' steps lambda_i, the sample time) is
-built from the config and the scenario; one built from its config alone is wrapped in
-`from_config`.
+names (its safe-distance rule repeated as the scenario's `safe_passes` says). A planner that
+needs the run's facts (the vehicles' steps lambda_i, the sample time) is built from the config
+and the scenario; one built from its config alone is wrapped in `from_config`.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from troop.config.schema import (
     PlannerConfig,
     SampledPlannerConfig,
 )
+from troop.core.crowding import with_passes
 from troop.core.planners.base import DECISION_KINDS, Planner
 from troop.core.planners.contour import ContourPlanner
 from troop.core.planners.khatib import KhatibPlanner
@@ -60,5 +61,5 @@ def make_planner(config: PlannerConfig, scenario: Scenario) -> Planner:
     """The planner that `config`'s schema names, for one run of `scenario`."""
     for schema, factory in PLANNERS.values():
         if type(config) is schema:
-            return factory(config, scenario)
+            return with_passes(factory(config, scenario), scenario.safe_passes)
     raise TypeError(f"no planner implements {type(config).__name__}")
