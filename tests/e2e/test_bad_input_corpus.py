@@ -188,6 +188,33 @@ CORPUS = [
         ("scenario=swarm", "scenario.layout.n_vehicles=3000000000"),
         "scenario.layout.n_vehicles",
     ),
+    bad("layout-kind", "scenario.layout.kind=spiral", "scenario.layout.kind", "spiral"),
+    bad(
+        "swarm-goal-spacing",
+        ("scenario=swarm", "scenario.layout.goal_spacing=3"),
+        "scenario.layout.goal_spacing",
+        "crossing",
+    ),
+    bad("crowd-goal-spacing", ("scenario=crowd", "scenario.layout.goal_spacing=0"), "goal_spacing"),
+    bad("crowd-no-room", ("scenario=crowd", "scenario.layout.n_vehicles=8"), "scenario.obstacles"),
+    bad(
+        "crowd-too-wide",
+        ("scenario=crowd", "scenario.layout.spacing=1e6"),
+        "scenario.layout",
+        "1e+06",
+    ),
+    bad("safe-passes-zero", "scenario.safe_passes=0", "scenario.safe_passes"),
+    bad(
+        "max-steps-null-zero-steps",
+        ("scenario=crowd", "scenario.step_range=[0,0.2]"),
+        "scenario.max_steps",
+        "step_range",
+    ),
+    bad(
+        "max-steps-derived-huge",
+        ("scenario=crowd", "scenario.step_range=[1e-9,0.2]"),
+        "scenario.max_steps",
+    ),
     # memory: an estimate before any allocation, with the way to force it
     bad(
         "memory-directions",

@@ -273,6 +273,12 @@ class ScenarioConfig:
     def check(self, key: str) -> None:
         """A listed troop needs a workspace, starts, goals and a goal per start; a generated
         layout lists none of them; the log's clock holds max_steps * dt."""
+        if self.max_steps is None and not self.step_range[0] > 0:
+            raise ConfigError(
+                f"{key}.max_steps",
+                f"a number of steps, or null with step_range[0] > 0 (got {list(self.step_range)})",
+                None,
+            )
         if self.max_steps is not None and self.max_steps * self.dt > LOG_SECONDS:
             raise ConfigError(
                 f"{key}.max_steps",

@@ -8,25 +8,31 @@ takes both pushes and they cancel, so a row of vehicles squeezed side by side st
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from troop.config.schema import ClampAt, PerturbationConfig
-from troop.core.planners.base import Contour, Plan, Planner
 from troop.core.sensing import Perception
 from troop.core.world import Obstacles
+
+if TYPE_CHECKING:  # troop.core.planners imports this module (make_planner wraps with it)
+    from troop.core.planners.base import Contour, Plan, Planner
 
 SETTLED = 1e-9  # a pass that moves no vehicle farther than this x safe_distance ends the rule
 
 
+KeepApart = Callable[[np.ndarray, np.ndarray, float], np.ndarray]  # Planner.keep_apart
+
+
 def repeated_shift(
-    planner: Planner, positions: np.ndarray, movable: np.ndarray, safe: float, passes: int
+    keep_apart: KeepApart, positions: np.ndarray, movable: np.ndarray, safe: float, passes: int
 ) -> np.ndarray:
-    """positions (m, D), movable (m,) -> (m, D): `planner.keep_apart` at most `passes` times,
-    until a pass moves no vehicle by more than SETTLED * safe."""
+    """positions (m, D), movable (m,) -> (m, D): `keep_apart` (a planner's Step 10) at most
+    `passes` times, until a pass moves no vehicle by more than SETTLED * safe."""
     for _ in range(passes):  # a loop over passes; each pass is vectorised over the troop
-        moved = planner.keep_apart(positions, movable, safe)
+        moved = keep_apart(positions, movable, safe)
         if moved is positions or np.max(np.abs(moved - positions)) <= SETTLED * safe:
             return moved
         positions = moved
@@ -54,7 +60,7 @@ class RepeatedShift:
     def keep_apart(
         self, positions: np.ndarray, movable: np.ndarray, safe_distance: float
     ) -> np.ndarray:
-        return repeated_shift(self.inner, positions, movable, safe_distance, self.passes)
+        return repeated_shift(self.inner.keep_apart, positions, movable, safe_distance, self.passes)
 
     def plan(
         self,

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from troop.config.rules import LIMIT
+from troop.config.rules import COUNT_LIMIT, LIMIT
 from troop.config.schema import (
+    LOG_SECONDS,
     BoxConfig,
     ClampAt,
     LayoutConfig,
@@ -91,6 +92,10 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
         config.core_radius,
         stream(seed, "obstacles"),
     )
+    max_steps = config.max_steps
+    if max_steps is None:
+        max_steps = derived_max_steps(starts, targets, low)
+        check_derived(max_steps, config.dt)
     return Scenario(
         name=config.name,
         world=World(workspace, obstacles, track(config.obstacles, workspace, obstacles, seed)),
@@ -104,9 +109,7 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
         safe_distance=config.safe_distance,
         goal_tolerance=config.goal_tolerance,
         core_radius=config.core_radius,
-        max_steps=derived_max_steps(starts, targets, low)
-        if config.max_steps is None
-        else config.max_steps,
+        max_steps=max_steps,
         dt=config.dt,
         clamp_at=config.clamp_at,
         safe_passes=config.safe_passes,
@@ -123,6 +126,15 @@ def derived_max_steps(starts: np.ndarray, targets: np.ndarray, slowest: float) -
     return max(1, math.ceil(SLACK * longest / slowest))
 
 
+def check_derived(max_steps: int, dt: float) -> None:
+    """A derived max_steps fits the log's step indices and clock, as a given one must."""
+    if max_steps > COUNT_LIMIT or max_steps * dt > LOG_SECONDS:
+        raise ScenarioError(
+            f"scenario.max_steps: derived {max_steps} steps, beyond the log's {COUNT_LIMIT} steps "
+            f"or {LOG_SECONDS:g} s (dt={dt}); expected a larger step_range[0] or a max_steps"
+        )
+
+
 def max_steps_bound(config: ScenarioConfig) -> int:
     """An upper bound on the scenario's max_steps from its config alone (no arrays: the memory
     budget reads it before the scenario is built): max_steps when given, else the derivation
@@ -130,6 +142,7 @@ def max_steps_bound(config: ScenarioConfig) -> int:
     if config.max_steps is not None:
         return config.max_steps
     if config.layout.n_vehicles > 0 and config.layout.kind is LayoutKind.crossing:
+        check_extent(blocks(config.layout))  # first: the bound of a layout beyond it is moot
         longest = blocks(config.layout).longest()
     elif config.layout.n_vehicles > 0:
         longest = math.hypot(*shuffled_extent(config.layout))
