@@ -16,7 +16,7 @@ def wilson(successes: np.ndarray | float, n: np.ndarray | float) -> tuple[np.nda
         denominator = 1 + Z95**2 / n
         centre = (rate + Z95**2 / (2 * n)) / denominator
         half = Z95 * np.sqrt(rate * (1 - rate) / n + Z95**2 / (4 * n**2)) / denominator
-    # the interval holds the rate (NaN stays NaN): rounding would put 10 of 10's upper end at 1 - 1e-16
+    # the interval holds the rate (NaN stays NaN): rounding put 10 of 10's upper end at 1 - 1e-16
     return np.minimum(centre - half, rate), np.maximum(centre + half, rate)
 
 
