@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from troop.config.schema import ClampAt, PerturbationConfig
+from troop.core.proximity import Proximity
 from troop.core.sensing import Perception
 from troop.core.world import Obstacles
 
@@ -23,19 +24,25 @@ if TYPE_CHECKING:  # troop.core.planners imports this module (make_planner wraps
 SETTLED = 1e-9  # a pass that moves no vehicle farther than this x safe_distance ends the rule
 
 
-KeepApart = Callable[[np.ndarray, np.ndarray, float], np.ndarray]  # Planner.keep_apart
+KeepApart = Callable[[np.ndarray, np.ndarray, float, Proximity], np.ndarray]  # Planner's
 
 
 def repeated_shift(
-    keep_apart: KeepApart, positions: np.ndarray, movable: np.ndarray, safe: float, passes: int
+    keep_apart: KeepApart,
+    positions: np.ndarray,
+    movable: np.ndarray,
+    safe: float,
+    passes: int,
+    proximity: Proximity,
 ) -> np.ndarray:
-    """positions (m, D), movable (m,) -> (m, D): `keep_apart` (a planner's Step 10) at most
-    `passes` times, until a pass moves no vehicle by more than SETTLED * safe."""
+    """positions (m, D), movable (m,), their pair searches -> (m, D): `keep_apart` (a
+    planner's Step 10) at most `passes` times, until a pass moves no vehicle by more than
+    SETTLED * safe; each pass searches the positions the last one left (`Proximity.moved`)."""
     for _ in range(passes):  # a loop over passes; each pass is vectorised over the troop
-        moved = keep_apart(positions, movable, safe)
+        moved = keep_apart(positions, movable, safe, proximity)
         if moved is positions or np.max(np.abs(moved - positions)) <= SETTLED * safe:
             return moved
-        positions = moved
+        positions, proximity = moved, proximity.moved(moved)
     return positions
 
 
@@ -58,9 +65,14 @@ class RepeatedShift:
         return self.inner.clamp_at
 
     def keep_apart(
-        self, positions: np.ndarray, movable: np.ndarray, safe_distance: float
+        self,
+        positions: np.ndarray,
+        movable: np.ndarray,
+        safe_distance: float,
+        proximity: Proximity,
     ) -> np.ndarray:
-        return repeated_shift(self.inner.keep_apart, positions, movable, safe_distance, self.passes)
+        inner = self.inner.keep_apart
+        return repeated_shift(inner, positions, movable, safe_distance, self.passes, proximity)
 
     def plan(
         self,

@@ -17,6 +17,7 @@ from troop.core.crossing import blocks, crossing_band, partner
 from troop.core.crowding import RepeatedShift, repeated_shift
 from troop.core.judge import run_seeds
 from troop.core.planners import make_planner
+from troop.core.proximity import Proximity
 from troop.core.scenario import build_scenario, derived_max_steps, max_steps_bound
 
 
@@ -117,8 +118,10 @@ def test_a_repeated_shift_spreads_a_squeezed_row() -> None:
     movable = np.ones(3, dtype=bool)
     once = safe_distance_shift(row, movable, 0.8)
     np.testing.assert_allclose(once[:, 0], [-0.15, 0.5, 1.15])
-    np.testing.assert_array_equal(repeated_shift(safe_distance_shift, row, movable, 0.8, 1), once)
-    settled = repeated_shift(safe_distance_shift, row, movable, 0.8, 100)
+    np.testing.assert_array_equal(
+        repeated_shift(safe_distance_shift, row, movable, 0.8, 1, Proximity(row)), once
+    )
+    settled = repeated_shift(safe_distance_shift, row, movable, 0.8, 100, Proximity(row))
     np.testing.assert_allclose(settled[:, 0], [-0.3, 0.5, 1.3], atol=1e-6)
 
 
@@ -130,11 +133,16 @@ def test_repeated_passes_move_only_movable_vehicles(seed: int, m: int, passes: i
     rng = np.random.default_rng(seed)
     positions = rng.uniform(0.0, 4.0, size=(m, 2))
     movable = rng.random(m) < 0.7
-    moved = repeated_shift(safe_distance_shift, positions, movable, 0.8, passes)
+    moved = repeated_shift(
+        safe_distance_shift, positions, movable, 0.8, passes, Proximity(positions)
+    )
     np.testing.assert_array_equal(moved[~movable], positions[~movable])
     spread = positions * 10.0  # far apart: nothing to do
     if closest(spread) > 0.8:
-        assert repeated_shift(safe_distance_shift, spread, movable, 0.8, passes) is spread
+        assert (
+            repeated_shift(safe_distance_shift, spread, movable, 0.8, passes, Proximity(spread))
+            is spread
+        )
     expected = positions
     for _ in range(passes):
         step = safe_distance_shift(expected, movable, 0.8)
