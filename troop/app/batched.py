@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.utils import (
@@ -26,13 +27,13 @@ from hydra.core.utils import (
     JobRuntime,
     JobStatus,
     _flush_loggers,
-    _save_config,
     configure_log,
     run_job,
     setup_globals,
 )
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+from omegaconf._utils import get_omega_conf_dumper
 
 SEED = "seed"
 PLUGIN = "hydra_plugins.troop_batched_launcher"
@@ -224,23 +225,22 @@ class Begun:
 
 def begin_job(setup: Launch, config: DictConfig) -> Begun:
     """Hydra's run_job up to the task: the output folder, the job's logging (run.log), .hydra/
-    and on_job_start."""
+    and on_job_start. Hydra's section is copied once (run_job copies it three times), the task's
+    config alone (run_job copies the whole config, then drops Hydra's section)."""
     previous = HydraConfig.instance().cfg
     HydraConfig.instance().set_config(config)
+    hydra_cfg = HydraConfig.instance().cfg  # a copy of its own, again the job's in end_job
+    assert isinstance(hydra_cfg, DictConfig)
     output_dir = os.path.join(
         str(OmegaConf.select(config, "hydra.sweep.dir")),
         str(OmegaConf.select(config, "hydra.sweep.subdir")),
     )
-    with read_write(config.hydra.runtime), open_dict(config.hydra.runtime):
-        config.hydra.runtime.output_dir = os.path.abspath(output_dir)
-    HydraConfig.instance().set_config(config)
+    for runtime in (config.hydra.runtime, hydra_cfg.hydra.runtime):
+        with read_write(runtime), open_dict(runtime):
+            runtime.output_dir = os.path.abspath(output_dir)
     ret = JobReturn()
-    task_cfg = copy.deepcopy(config)
-    with read_write(task_cfg), open_dict(task_cfg):
-        del task_cfg["hydra"]
+    task_cfg = task_config(config)
     ret.cfg = task_cfg
-    hydra_cfg = HydraConfig.instance().cfg  # a copy of its own (run_job copies it again)
-    assert isinstance(hydra_cfg, DictConfig)
     ret.hydra_cfg = hydra_cfg
     ret.overrides = OmegaConf.to_container(config.hydra.overrides.task)
     Path(output_dir).mkdir(parents=True, exist_ok=True)
@@ -248,12 +248,40 @@ def begin_job(setup: Launch, config: DictConfig) -> Begun:
     configure_log(config.hydra.job_logging, config.hydra.verbose)
     if config.hydra.output_subdir is not None:
         hydra_output = Path(config.hydra.runtime.output_dir) / Path(config.hydra.output_subdir)
-        _save_config(task_cfg, "config.yaml", hydra_output)
-        _save_config(hydra_cfg, "hydra.yaml", hydra_output)
-        _save_config(config.hydra.overrides.task, "overrides.yaml", hydra_output)
+        save_yaml(task_cfg, "config.yaml", hydra_output)
+        save_yaml(hydra_cfg, "hydra.yaml", hydra_output)
+        save_yaml(config.hydra.overrides.task, "overrides.yaml", hydra_output)
     setup.context.callbacks.on_job_start(config=config, task_function=setup.task_function)
     HydraConfig.instance().cfg = previous
     return Begun(config, task_cfg, ret)
+
+
+def task_config(config: DictConfig) -> DictConfig:
+    """A copy of `config` without Hydra's section, as run_job's, that does not copy that
+    section (the copy meets an empty stand-in for it, then drops it)."""
+    stand_in = {id(config._get_node("hydra")): DictConfig({})}
+    task_cfg = copy.deepcopy(config, stand_in)
+    with read_write(task_cfg), open_dict(task_cfg):
+        del task_cfg["hydra"]
+    return task_cfg
+
+
+class YamlDumper(yaml.CDumper):
+    """OmegaConf's YAML dumper (its quoting of strings) on libyaml's emitter: the same text."""
+
+
+YamlDumper.add_representer(str, get_omega_conf_dumper().str_representer)  # type: ignore[arg-type]
+
+
+def save_yaml(cfg: Any, filename: str, folder: Path) -> None:
+    """Hydra's _save_config: `cfg` as OmegaConf.to_yaml writes it, into `folder`/`filename`."""
+    container = OmegaConf.to_container(cfg, enum_to_str=True)
+    text = yaml.dump(
+        container, default_flow_style=False, allow_unicode=True, sort_keys=False, Dumper=YamlDumper
+    )
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / filename, "w", encoding="utf-8") as file:
+        file.write(text)
 
 
 def end_job(setup: Launch, begun: Begun, outcome: str) -> JobReturn:
@@ -263,7 +291,7 @@ def end_job(setup: Launch, begun: Begun, outcome: str) -> JobReturn:
 
     config, ret = begun.config, begun.ret
     previous = HydraConfig.instance().cfg
-    HydraConfig.instance().set_config(config)
+    HydraConfig.instance().cfg = ret.hydra_cfg  # type: ignore[assignment]  # begin_job's
     configure_log(config.hydra.job_logging, config.hydra.verbose)
     report(
         Path(config.hydra.runtime.output_dir),
