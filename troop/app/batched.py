@@ -180,9 +180,11 @@ def run_group(setup: Launch, configs: Sequence[DictConfig]) -> list[JobReturn]:
     if not batchable_jobs(configs):
         return [run_alone(setup, config) for config in configs]
     from troop.app.batched_runs import BatchJob, begin, run_batch  # numpy: once jobs run
+    from troop.app.session import Prepared
 
     returns: dict[int, JobReturn] = {}
-    jobs = []
+    jobs: list[BatchJob] = []
+    like: Prepared | None = None
     for position, config in enumerate(configs):
         begun = begin_job(setup, config)
 
@@ -195,7 +197,8 @@ def run_group(setup: Launch, configs: Sequence[DictConfig]) -> list[JobReturn]:
             config.hydra.job.override_dirname or "defaults",
             done,
         )
-        begin(job)
+        begin(job, like)
+        like = like or job.prepared  # the others take its checked config
         jobs.append(job)
     run_batch(jobs)
     return [returns[i] for i in range(len(configs))]

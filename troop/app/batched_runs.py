@@ -87,8 +87,9 @@ class BatchJob:
         self.end(describe_line(tally, judged(self.cfg)))
 
 
-def begin(job: BatchJob) -> None:
-    """Lock, check and prepare the job: it ends here when it is not to run or fails."""
+def begin(job: BatchJob, like: Prepared | None = None) -> None:
+    """Lock, check and prepare the job (`like`: a job of its batch prepared already): it ends
+    here when it is not to run or fails."""
     if not job.held.enter_context(job_lock(job.out_dir)):
         job.end(LOCKED)
         return
@@ -98,7 +99,7 @@ def begin(job: BatchJob) -> None:
         return
     job.started = time.perf_counter()
     try:
-        job.prepared = prepare(job.cfg)
+        job.prepared = prepare(job.cfg, like=like)
     except Exception as error:
         job.fail(error)
 

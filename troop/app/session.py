@@ -8,6 +8,7 @@ marks the folder complete for as long as every output it lists is intact.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import shlex
 import sys
@@ -20,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig
+from omegaconf.errors import OmegaConfBaseException
 
 from pipelines.integrity import digest_entries
 from troop.app.budget import check_memory
@@ -35,7 +37,7 @@ from troop.app.recorders import (
 )
 from troop.app.report import describe, write_timing
 from troop.atomic import write_json
-from troop.config.rules import check_vehicle_indices
+from troop.config.rules import check_vehicle_indices, validate
 from troop.config.schema import Config
 from troop.core.loop import RunTally, run_steps
 from troop.core.planners import make_planner
@@ -69,18 +71,24 @@ class Prepared:
 kept: Prepared | None = None  # prepared before Hydra made the run folder (troop.app.preflight)
 
 
-def prepare(cfg: DictConfig, keep: bool = False) -> Prepared:
+def prepare(cfg: DictConfig, keep: bool = False, like: Prepared | None = None) -> Prepared:
     """Check `cfg` and build what it runs; raises UserError before any large allocation or write.
 
     keep=True holds the result for the `run` of the same config that follows (a single run is
-    checked before Hydra writes its folder, then run without building it twice).
+    checked before Hydra writes its folder, then run without building it twice). `like`, the
+    Prepared of a config of the same sweep, lends its checked Config when `cfg` differs from
+    it only in its seed (`reseeded`).
     """
     global kept
     held, kept = kept, None
     if held is not None and not keep and held.resolved == resolved_config(cfg):
         return held
-    config = load_config(cfg)  # first: it names a key left without a value
-    resolved = resolved_config(cfg)
+    checked = None if like is None else reseeded(like, cfg)
+    if checked is None:
+        config = load_config(cfg)  # first: it names a key left without a value
+        resolved = resolved_config(cfg)
+    else:
+        config, resolved = checked
     check_memory(config)  # before the scenario's arrays: the estimate needs the config only
     scenario = build_scenario(config.scenario, config.seed)
     planner = make_planner(config.planner, scenario)
@@ -89,6 +97,21 @@ def prepare(cfg: DictConfig, keep: bool = False) -> Prepared:
     prepared = Prepared(config, scenario, planner, resolved)
     kept = prepared if keep else None
     return prepared
+
+
+def reseeded(like: Prepared, cfg: DictConfig) -> tuple[Config, dict[str, Any]] | None:
+    """`like`'s Config with `cfg`'s seed, and `cfg` resolved, when `cfg` differs from `like`'s
+    config in its seed alone (else None): what `load_config` makes of it, checked the same."""
+    try:
+        resolved = resolved_config(cfg)
+    except OmegaConfBaseException:  # load_config says what is wrong
+        return None
+    seed = resolved.get("seed")
+    if type(seed) is not int or resolved != {**like.resolved, "seed": seed}:
+        return None
+    config = dataclasses.replace(like.config, seed=seed)
+    validate(config)
+    return config, resolved
 
 
 @dataclass(frozen=True)
