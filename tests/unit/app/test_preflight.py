@@ -10,7 +10,7 @@ import yaml
 from hydra.errors import OverrideParseException, SearchPathException
 
 from troop.app import session
-from troop.app.configs import composed
+from troop.app.configs import composed, load_config
 from troop.app.preflight import check_arguments, check_folder, one_line
 from troop.config.rules import SEED_LIMIT, at_least, at_most, point
 from troop.errors import ConfigError, UserError
@@ -23,6 +23,17 @@ def test_a_run_checked_before_hydra_is_not_built_twice() -> None:
     assert session.prepare(cfg) is not kept  # once only
     other = session.prepare(composed("seed=1"), keep=True)
     assert session.prepare(composed("seed=2")) is not other  # another config is built anew
+
+
+def test_a_batch_job_takes_its_first_jobs_config_when_only_the_seed_differs() -> None:
+    first = session.prepare(composed("scenario.max_steps=5"))
+    job = session.prepare(composed("scenario.max_steps=5", "seed=7"), like=first)
+    assert job.config == load_config(composed("scenario.max_steps=5", "seed=7"))
+    assert job.config.scenario is first.config.scenario  # shared, not built again
+    other = session.prepare(composed("scenario.max_steps=6", "seed=7"), like=first)
+    assert other.config.scenario.max_steps == 6  # another config: built anew
+    with pytest.raises(ConfigError, match=r"^seed"):
+        session.prepare(composed("scenario.max_steps=5", "seed=-1"), like=first)
 
 
 def test_the_run_folder_must_be_a_folder_one_can_write(tmp_path: Path) -> None:
