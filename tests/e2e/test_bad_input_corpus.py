@@ -169,6 +169,7 @@ CORPUS = [
     bad("map-cells-small", "record.map_cells=1", "record.map_cells"),
     bad("map-cells-huge", "record.map_cells=100000", "record.map_cells"),
     bad("block-zero", "record.block_steps=0", "record.block_steps"),
+    bad("every-zero", "record.every=0", "record.every"),
     bad(
         "listed-missing",
         ("record.costs.vehicles=listed", "record.costs.listed=[1,4]"),
