@@ -275,7 +275,7 @@ class ScenarioConfig:
     obstacles: ObstaclesConfig
     safe_passes: int = field(metadata=rules(at_least(1), at_most(MAX_PASSES)))
     # Step 10's shift repeated until no pair is closer than safe_distance, at most this many
-    # times (1: the paper's single pass; troop.core.crowding)
+    # times (1: the paper's single pass; troop.core.planners.crowding)
 
     def check(self, key: str) -> None:
         """A listed troop needs a workspace, starts, goals and a goal per start; a generated

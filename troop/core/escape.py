@@ -24,10 +24,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from troop.config.schema import ClampAt, EscapeConfig, EscapeStrategy, PerturbationConfig
+from troop.config.schema import EscapeConfig, EscapeStrategy, PerturbationConfig
 from troop.core.geometry import unit_vectors
-from troop.core.planners.base import Contour, Plan, Planner
-from troop.core.proximity import Proximity
+from troop.core.planners.base import Plan, Planner, Wrapped
 from troop.core.scenario import Scenario
 from troop.core.sensing import KnownObstacles, Perception
 from troop.core.world import Obstacles
@@ -163,34 +162,14 @@ class RandomWalk:
         return replace(plan, headings=headings, speeds=speeds), walking
 
 
-class Escape:
+class Escape(Wrapped):
     """`inner`, with every vehicle stuck in a local minimum escaping by `strategy`. It holds
     the run's history: one per run (`with_escape`)."""
 
     def __init__(self, inner: Planner, config: EscapeConfig, strategy: Strategy, m: int) -> None:
-        self.inner, self.config, self.strategy = inner, config, strategy
+        super().__init__(inner)
+        self.config, self.strategy = config, strategy
         self.test = StuckTest(config.window, config.min_progress, m)
-
-    @property
-    def contour(self) -> Contour | None:
-        return self.inner.contour
-
-    @property
-    def perturbation(self) -> PerturbationConfig:
-        return self.inner.perturbation
-
-    @property
-    def clamp_at(self) -> ClampAt | None:
-        return self.inner.clamp_at
-
-    def keep_apart(
-        self,
-        positions: np.ndarray,
-        movable: np.ndarray,
-        safe_distance: float,
-        proximity: Proximity,
-    ) -> np.ndarray:
-        return self.inner.keep_apart(positions, movable, safe_distance, proximity)
 
     def plan(
         self,
@@ -207,11 +186,9 @@ class Escape:
         self.test.restart(escaping)
         return plan
 
-    def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:
-        """The inner planner's: the true world's map, without any virtual peak."""
-        return self.inner.obstacle_field(points, obstacles)
-
     def log_metadata(self) -> dict[str, Any]:
+        """The inner planner's (its obstacle_field too: the true map, no virtual peak), and
+        the escape's."""
         return self.inner.log_metadata() | escape_metadata(self.config)
 
 

@@ -47,7 +47,9 @@ class Scenario:
     max_steps: int
     dt: float
     clamp_at: ClampAt
-    safe_passes: int = 1  # Step 10's shift at most this many times a step (troop.core.crowding)
+    safe_passes: int = (
+        1  # Step 10's shift at most this many times a step (troop.core.planners.crowding)
+    )
 
     @property
     def n_vehicles(self) -> int:

@@ -1,5 +1,5 @@
 """scenario=crowd: the crossing layout (troop.core.crossing), max_steps derived from the layout,
-the repeated safe-distance shift (troop.core.crowding) and a large troop that arrives."""
+the repeated safe-distance shift (troop.core.planners.crowding) and a large troop that arrives."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ from hypothesis import strategies as st
 from troop.config.schema import Config, without_options_off
 from troop.core.behaviour import safe_distance_shift
 from troop.core.crossing import blocks, crossing_band, partner
-from troop.core.crowding import RepeatedShift, repeated_shift
 from troop.core.judge import run_seeds
 from troop.core.planners import make_planner
+from troop.core.planners.crowding import RepeatedShift, repeated_shift
 from troop.core.proximity import Proximity
 from troop.core.scenario import build_scenario, derived_max_steps, max_steps_bound
 

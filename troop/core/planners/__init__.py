@@ -21,9 +21,9 @@ from troop.config.schema import (
     PlannerConfig,
     SampledPlannerConfig,
 )
-from troop.core.crowding import with_passes
 from troop.core.planners.base import DECISION_KINDS, Planner
 from troop.core.planners.contour import ContourPlanner
+from troop.core.planners.crowding import with_passes
 from troop.core.planners.khatib import KhatibPlanner
 from troop.core.planners.literal import LiteralPlanner
 from troop.core.planners.orca import OrcaPlanner

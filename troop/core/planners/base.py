@@ -140,3 +140,48 @@ class TroopRules:
         proximity: Proximity,
     ) -> np.ndarray:
         return safe_distance_shift(positions, movable, safe_distance, proximity)
+
+
+class Wrapped:
+    """A planner built around `inner` (escape, the repeated shift): every part it does not
+    override is the inner planner's."""
+
+    def __init__(self, inner: Planner) -> None:
+        self.inner = inner
+
+    @property
+    def contour(self) -> Contour | None:
+        return self.inner.contour
+
+    @property
+    def perturbation(self) -> PerturbationConfig:
+        return self.inner.perturbation
+
+    @property
+    def clamp_at(self) -> ClampAt | None:
+        return self.inner.clamp_at
+
+    def keep_apart(
+        self,
+        positions: np.ndarray,
+        movable: np.ndarray,
+        safe_distance: float,
+        proximity: Proximity,
+    ) -> np.ndarray:
+        return self.inner.keep_apart(positions, movable, safe_distance, proximity)
+
+    def plan(
+        self,
+        positions: np.ndarray,
+        predicted: np.ndarray,
+        targets: np.ndarray,
+        arrived: np.ndarray,
+        perception: Perception,
+    ) -> Plan:
+        return self.inner.plan(positions, predicted, targets, arrived, perception)
+
+    def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:
+        return self.inner.obstacle_field(points, obstacles)
+
+    def log_metadata(self) -> dict[str, Any]:
+        return self.inner.log_metadata()

@@ -9,17 +9,11 @@ takes both pushes and they cancel, so a row of vehicles squeezed side by side st
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from troop.config.schema import ClampAt, PerturbationConfig
+from troop.core.planners.base import Planner, Wrapped
 from troop.core.proximity import Proximity
-from troop.core.sensing import Perception
-from troop.core.world import Obstacles
-
-if TYPE_CHECKING:  # troop.core.planners imports this module (make_planner wraps with it)
-    from troop.core.planners.base import Contour, Plan, Planner
 
 SETTLED = 1e-9  # a pass that moves no vehicle farther than this x safe_distance ends the rule
 
@@ -46,23 +40,12 @@ def repeated_shift(
     return positions
 
 
-class RepeatedShift:
+class RepeatedShift(Wrapped):
     """`inner`, its safe-distance rule repeated up to `passes` times a step (`with_passes`)."""
 
     def __init__(self, inner: Planner, passes: int) -> None:
-        self.inner, self.passes = inner, passes
-
-    @property
-    def contour(self) -> Contour | None:
-        return self.inner.contour
-
-    @property
-    def perturbation(self) -> PerturbationConfig:
-        return self.inner.perturbation
-
-    @property
-    def clamp_at(self) -> ClampAt | None:
-        return self.inner.clamp_at
+        super().__init__(inner)
+        self.passes = passes
 
     def keep_apart(
         self,
@@ -73,22 +56,6 @@ class RepeatedShift:
     ) -> np.ndarray:
         inner = self.inner.keep_apart
         return repeated_shift(inner, positions, movable, safe_distance, self.passes, proximity)
-
-    def plan(
-        self,
-        positions: np.ndarray,
-        predicted: np.ndarray,
-        targets: np.ndarray,
-        arrived: np.ndarray,
-        perception: Perception,
-    ) -> Plan:
-        return self.inner.plan(positions, predicted, targets, arrived, perception)
-
-    def obstacle_field(self, points: np.ndarray, obstacles: Obstacles) -> np.ndarray:
-        return self.inner.obstacle_field(points, obstacles)
-
-    def log_metadata(self) -> dict[str, Any]:
-        return self.inner.log_metadata()
 
 
 def with_passes(planner: Planner, passes: int) -> Planner:
