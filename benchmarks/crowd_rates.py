@@ -6,7 +6,9 @@
 Like `scenario_rates.py` (default overrides: scenario=crowd), but a run is never held whole:
 every BLOCK poses are judged by troop.core.judge.judge and the verdicts are combined (arrivals
 at the end, contacts and core entries summed, margins the smallest), so a 10,000-vehicle run
-costs its planner's memory, not (K+1) x m x obstacles. One line per seed, then the totals.
+costs its planner's memory, not (K+1) x m x obstacles. One line per seed (with how often
+scenario.core_guard moved a vehicle out of a core: where the shift alone would have entered
+one), then the totals.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from troop.config.schema import Config
 from troop.core.judge import judge
 from troop.core.loop import RunTally, run_steps
 from troop.core.planners import make_planner
+from troop.core.planners.base import Planner, Wrapped
+from troop.core.planners.crowding import CoreGuard
 from troop.core.scenario import build_scenario
 
 BLOCK = 100  # poses judged at once
@@ -36,7 +40,8 @@ def run_seed(config: Config, seed: int) -> dict[str, float]:
     contacts = entries = 0
     separation = clearance = float("inf")
     never = np.full(scenario.n_vehicles, -1)
-    for record in run_steps(config, scenario, make_planner(config.planner, scenario)):
+    planner = make_planner(config.planner, scenario)
+    for record in run_steps(config, scenario, planner):
         tally.add(record)
         poses.append(record.positions)
         if len(poses) == BLOCK or record.costs is None:
@@ -57,8 +62,18 @@ def run_seed(config: Config, seed: int) -> dict[str, float]:
         "min_separation": separation,
         "min_clearance": clearance,
         "success": arrived == scenario.n_vehicles and contacts == 0 and entries == 0,
+        "guarded": guard_moves(planner),
         "seconds": time.perf_counter() - started,
     }
+
+
+def guard_moves(planner: Planner) -> int:
+    """How many vehicles the planner's core guard moved out of a core (0: no guard)."""
+    while isinstance(planner, Wrapped):
+        if isinstance(planner, CoreGuard):
+            return planner.moved_out
+        planner = planner.inner
+    return 0
 
 
 def main() -> None:
@@ -79,7 +94,7 @@ def main() -> None:
             f"  seed {seed}: {r['arrived']}/{r['vehicles']} arrived in {r['steps']} of "
             f"{r['max_steps']} steps, {r['contacts']} contact poses, {r['core_entries']} core "
             f"entries, separation >= {r['min_separation']:.3f}, clearance >= "
-            f"{r['min_clearance']:.2f} widths ({r['seconds']:.0f} s)",
+            f"{r['min_clearance']:.2f} widths, {r['guarded']} guard moves ({r['seconds']:.0f} s)",
             flush=True,
         )
     n = len(results)
@@ -90,6 +105,7 @@ def main() -> None:
     print(f"  smallest separation   {min(r['min_separation'] for r in results):.3f}")
     print(f"  smallest clearance    {min(r['min_clearance'] for r in results):.3f} widths")
     print(f"  steps per run         {max(r['steps'] for r in results)} at most")
+    print(f"  runs the guard acted  {sum(r['guarded'] > 0 for r in results)} of {n}")
 
 
 if __name__ == "__main__":

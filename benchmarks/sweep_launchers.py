@@ -72,7 +72,9 @@ def launchers(runs: int, overrides: list[str]) -> None:
 
 
 def worlds_rate(worlds: int) -> None:
-    """Agent-steps per second of troop.core.worlds over `worlds` seeds of two_groups."""
+    """Agent-steps per second of troop.core.worlds over `worlds` seeds of two_groups: the
+    batch's steps alone (as VMAS's figure counts its batched steps), then with every world's
+    StepRecords split off at every pose (what the launcher's recorders take)."""
     from troop.app.configs import compose_config
     from troop.core.planners import make_planner
     from troop.core.planners.contour import ContourPlanner
@@ -80,19 +82,25 @@ def worlds_rate(worlds: int) -> None:
     from troop.core.seeding import stream
     from troop.core.worlds import simulate_worlds
 
-    configs = [replace(compose_config("scenario=two_groups"), seed=s) for s in range(worlds)]
+    config = compose_config("scenario=two_groups")
+    configs = [replace(config, seed=s) for s in range(worlds)]
     scenarios = [build_scenario(c.scenario, c.seed) for c in configs]
     planner = make_planner(configs[0].planner, scenarios[0])
     assert isinstance(planner, ContourPlanner)
-    rngs = [stream(c.seed, "perturbation") for c in configs]
-    started, agent_steps = time.perf_counter(), 0
-    for records in simulate_worlds(scenarios, planner, rngs):
-        agent_steps += sum(len(r.positions) for _, r in records if r.costs is not None)
-    rate = agent_steps / (time.perf_counter() - started)
-    print(
-        f"worlds: {rate:,.0f} agent-steps/s at 4 vehicles x {worlds} worlds of two_groups "
-        f"({rate / VMAS:.2f}x VMAS's ~{VMAS:,.0f} for 4 agents x 256 worlds; target 2x)"
-    )
+    for split in (False, True):
+        rngs = [stream(c.seed, "perturbation") for c in configs]
+        started, agent_steps = time.perf_counter(), 0
+        for pose in simulate_worlds(scenarios, planner, rngs):
+            agent_steps += pose.agents
+            if split:
+                pose.records()
+        rate = agent_steps / (time.perf_counter() - started)
+        what = "with per-world records" if split else "batch steps alone"
+        print(
+            f"worlds, {what}: {rate:,.0f} agent-steps/s at 4 vehicles x {worlds} worlds of "
+            f"two_groups ({rate / VMAS:.2f}x VMAS's ~{VMAS:,.0f} for 4 agents x 256 worlds; "
+            "target 2x)"
+        )
 
 
 def main() -> None:

@@ -28,6 +28,7 @@ scenario:  # the values every scenario starts from; each scenario file lists wha
   core_radius: 1.0             # an obstacle's core: distance to its centre < core_radius * v_i
   max_steps: 1000              # null: ceil(2 * the longest start-goal distance / step_range[0])
   safe_passes: 1               # Step 10's shift repeated (to no pair closer) at most this often
+  core_guard: false            # the shift moves vehicles it left inside a core out to its edge
   dt: 0.1                      # sample time T: the log time of step k is k * dt
   clamp_at: end                # clamp into the workspace at the end of a step, or at its start
   obstacles:

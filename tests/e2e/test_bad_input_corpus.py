@@ -206,6 +206,11 @@ CORPUS = [
     ),
     bad("safe-passes-zero", "scenario.safe_passes=0", "scenario.safe_passes"),
     bad(
+        "core-guard-moving",
+        ("scenario=crowd", "scenario.obstacles.motion=random_walk"),
+        "scenario.core_guard",
+    ),
+    bad(
         "max-steps-null-zero-steps",
         ("scenario=crowd", "scenario.step_range=[0,0.2]"),
         "scenario.max_steps",

@@ -14,7 +14,7 @@ def test_a_small_crowd_runs_to_its_arrival_with_a_derived_max_steps(cli: Cli) ->
     log = read_log(cli.run_dir / "run.mcap")
     scenario = log.config["scenario"]
     assert scenario["max_steps"] is None
-    assert scenario["safe_passes"] == 20
+    assert scenario["safe_passes"] == 20 and scenario["core_guard"] is True
     assert scenario["layout"]["kind"] == "crossing" and scenario["layout"]["goal_spacing"] == 3.0
     assert log.status["reason"] == "all arrived"
     assert log.status["steps"] == len(log.poses) - 1

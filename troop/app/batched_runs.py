@@ -134,9 +134,9 @@ def step_together(jobs: Sequence[BatchJob]) -> None:
     planner = prepared[0].planner
     assert isinstance(planner, ContourPlanner)  # batchable
     try:
-        for records in simulate_worlds(scenarios, planner, rngs):
+        for pose in simulate_worlds(scenarios, planner, rngs):
             with interrupts_held():  # once around every world's writes of this step
-                written = [(live[w], step) for w, step in records if feed(live[w], step)]
+                written = [(live[w], step) for w, step in pose.records() if feed(live[w], step)]
             for job, step in written:
                 job.count(step)
     except Exception as error:  # the batch itself: every job still running fails with it

@@ -276,10 +276,19 @@ class ScenarioConfig:
     safe_passes: int = field(metadata=rules(at_least(1), at_most(MAX_PASSES)))
     # Step 10's shift repeated until no pair is closer than safe_distance, at most this many
     # times (1: the paper's single pass; troop.core.planners.crowding)
+    core_guard: bool  # every pass of the shift ends by moving the vehicles it left inside an
+    # obstacle's core out to the core's edge (static obstacles; troop.core.planners.crowding)
 
     def check(self, key: str) -> None:
         """A listed troop needs a workspace, starts, goals and a goal per start; a generated
-        layout lists none of them; the log's clock holds max_steps * dt."""
+        layout lists none of them; the log's clock holds max_steps * dt; the core guard
+        needs static obstacles."""
+        if self.core_guard and self.obstacles.motion is not ObstacleMotion.static:
+            raise ConfigError(
+                f"{key}.core_guard",
+                "false with moving obstacles (the guard keeps vehicles out of static cores)",
+                True,
+            )
         if self.max_steps is None and not self.step_range[0] > 0:
             raise ConfigError(
                 f"{key}.max_steps",
@@ -385,8 +394,8 @@ def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     """The resolved config as logged and digested: options added after the first logs are left
     out while they are off, so that a run that does not use them keeps its bytes (run.mcap,
     digests, recording ids). Off: `sensing` at full knowledge, obstacles static, no escape,
-    float64 precision, the .rrd's `record.every` derived (null), one safe-distance pass, the
-    shuffled layout."""
+    float64 precision, the .rrd's `record.every` derived (null), one safe-distance pass and no
+    core guard, the shuffled layout."""
     logged = dict(resolved)
     planner = logged.get("planner")
     if isinstance(planner, dict):
@@ -408,8 +417,9 @@ def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     if isinstance(obstacles, dict) and obstacles.get("motion") == ObstacleMotion.static.value:
         kept = {k: v for k, v in obstacles.items() if k not in ("motion", "speed_range")}
         scenario = {**scenario, "obstacles": kept}
-    if scenario.get("safe_passes") == 1:
-        scenario = {k: v for k, v in scenario.items() if k != "safe_passes"}
+    off = {"safe_passes"} if scenario.get("safe_passes") == 1 else set()
+    off |= {"core_guard"} if scenario.get("core_guard") is False else set()
+    scenario = {k: v for k, v in scenario.items() if k not in off}
     layout = scenario.get("layout")
     if isinstance(layout, dict) and layout.get("kind") == LayoutKind.shuffled.value:
         kept = {k: v for k, v in layout.items() if k not in ("kind", "goal_spacing")}

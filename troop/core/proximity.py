@@ -24,6 +24,7 @@ from troop.core.geometry import squared_norms
 SKIN = 0.25  # a tree search reaches this fraction farther, so that later poses can filter it
 APART = 1e12  # the world coordinate's unit: beyond any radius or workspace (exact up to 3e7 worlds)
 MARGIN = 1e-6  # widens the reach of a moved pose's search against rounding
+DENSE = 16  # worlds of at most this many vehicles find their nearest pair over all pairs
 
 
 class Proximity:
@@ -119,12 +120,40 @@ class Proximity:
 
     def nearest_in(self, worlds: np.ndarray) -> np.ndarray:
         """(w,) smallest distance within each of the worlds flagged in (W,) `worlds`."""
+        blocks = self.blocks()
+        if blocks is not None:
+            return nearest_in_blocks(blocks[worlds])
         points = self.points()
         chosen = np.ones(len(points), dtype=bool) if self.world is None else worlds[self.world]
         distances, _ = cKDTree(points, balanced_tree=False).query(points[chosen], k=2)
         nearest = np.asarray(distances)[:, 1]  # asarray: no copy, types the array
         owner = None if self.world is None else self.world[chosen]
         return self.per_world(np.where(nearest < APART, nearest, np.inf), owner)[worlds]
+
+    def blocks(self) -> np.ndarray | None:
+        """(W, m, D) positions when the labels are W worlds of m <= DENSE vehicles, rows
+        world-major (a batch's), else None."""
+        if self.world is None:
+            return None
+        worlds = self.n_worlds
+        m = len(self.positions) // worlds
+        if m > DENSE or worlds * m != len(self.positions):
+            return None
+        if not np.array_equal(self.world, np.repeat(np.arange(worlds), m)):
+            return None
+        return self.positions.reshape(worlds, m, -1)
+
+
+def nearest_in_blocks(blocks: np.ndarray) -> np.ndarray:
+    """(w, m, D) worlds -> (w,) the smallest distance between two vehicles of each (inf: fewer
+    than two), over all pairs: sqrt of the least squared distance summed as a tree sums it, so
+    the tree's own figure."""
+    if blocks.shape[1] < 2:
+        return np.full(len(blocks), np.inf)
+    i, j = np.triu_indices(blocks.shape[1], 1)
+    gap = (blocks[:, j] - blocks[:, i]).reshape(-1, blocks.shape[2])  # (w K, D)
+    squared = squared_norms(gap).reshape(len(blocks), -1)
+    return np.sqrt(squared.min(axis=1))
 
 
 def column_pairs(keys: np.ndarray, m: int) -> np.ndarray:

@@ -50,6 +50,7 @@ class Scenario:
     safe_passes: int = (
         1  # Step 10's shift at most this many times a step (troop.core.planners.crowding)
     )
+    core_guard: bool = False  # Step 10's shift leaves no vehicle in a core (crowding)
 
     @property
     def n_vehicles(self) -> int:
@@ -115,6 +116,7 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
         dt=config.dt,
         clamp_at=config.clamp_at,
         safe_passes=config.safe_passes,
+        core_guard=config.core_guard,
     )
 
 

@@ -50,6 +50,8 @@ from troop.core.scenario import Scenario
 from troop.core.sensing import Perception, close_pairs, exact
 from troop.core.state import StepRecord, TroopState
 
+DRAWN = 64  # steps of perturbation draws taken from each world's stream at once
+
 
 def batchable(config: Config, scenario: Scenario, planner: Planner) -> bool:
     """Whether a run of `config` steps here exactly as alone: the contour planner with at
@@ -269,13 +271,31 @@ def batch_costs(batch: Batch, config: ContourPlannerConfig, proximity: Proximity
     return CostTerms(goal, obstacle, neighbour, composite)
 
 
+class Draws:
+    """Every world's perturbation draws U (`behaviour.draw_perturbation`'s (2, m) a step),
+    DRAWN steps at a time from its own stream: the same numbers in the same order, as a
+    Generator fills (DRAWN, 2, m) as DRAWN calls of (2, m) would (a world that ends leaves
+    the rest of its block undrawn by anyone)."""
+
+    def __init__(self, rngs: Sequence[np.random.Generator], m: int) -> None:
+        self.rngs, self.m = rngs, m
+        self.block = np.empty((len(rngs), DRAWN, 2, m))  # (worlds, DRAWN, 2, m)
+
+    def at(self, k: int, worlds: np.ndarray) -> np.ndarray:
+        """(2, W m) the draws of step k of the live `worlds` (W,), world-major columns."""
+        if k % DRAWN == 0:
+            for w in worlds.tolist():  # a loop over worlds' streams
+                self.rngs[w].random(out=self.block[w].reshape(-1, self.m))
+        return self.block[worlds, k % DRAWN].transpose(1, 0, 2).reshape(2, -1)
+
+
 def advance(
     batch: Batch,
     headings: np.ndarray,
     k: int,
     planner: ContourPlanner,
     scenario: Scenario,
-    rngs: Sequence[np.random.Generator],
+    draws: Draws,
     proximity: Proximity,
 ) -> Batch:
     """`loop.advance` then `loop.mark_arrivals` (pose k + 1) for every live world, each drawing
@@ -284,8 +304,7 @@ def advance(
     moving = ~s.arrived
     step = batch.steps[:, None] * unit_vectors(headings)
     perturbation = planner.perturbation
-    draws = np.concatenate([rngs[w].random((2, batch.m)) for w in batch.worlds], axis=1)
-    extra, offsets = perturbation_of(draws, batch.steps, perturbation)  # draw_perturbation's
+    extra, offsets = perturbation_of(draws.at(k, batch.worlds), batch.steps, perturbation)
     if perturbation.enabled:
         step += extra[:, None] * unit_vectors(headings + offsets)
     positions = s.positions + np.where(moving[:, None], step, 0.0)
@@ -309,29 +328,62 @@ def advance(
     return replace(batch, state=state)
 
 
+@dataclass(frozen=True)
+class WorldsPose:
+    """Pose k of the batch: the worlds that ended at it (their last records) and, unless all
+    did, the live worlds' troop and costs, split into per-world records only when asked."""
+
+    k: int
+    ended: list[tuple[int, StepRecord]]  # (world index, its final StepRecord)
+    batch: Batch | None  # the live worlds (None: none left)
+    costs: CostTerms | None  # (R, N) each live world's terms at pose k
+    separation: np.ndarray  # (W,) each live world's smallest separation
+    seconds: float  # planner seconds per live world
+    scenarios: Sequence[Scenario]
+    seen: Sequence[Perception]
+
+    @property
+    def agents(self) -> int:
+        """Vehicles planned at this pose, over every live world."""
+        return 0 if self.batch is None else len(self.batch.state.positions)
+
+    def records(self) -> list[tuple[int, StepRecord]]:
+        """(world index, StepRecord) of every world at pose k, the ended first."""
+        batch = self.batch
+        if batch is None:
+            return self.ended
+        live = [
+            (w, record(batch, i, self.k, self.costs, float(self.separation[i]), self.seconds,
+                       self.scenarios[w], self.seen[w]))
+            for i, w in enumerate(batch.worlds.tolist())
+        ]  # fmt: skip
+        return [*self.ended, *live]
+
+
 def simulate_worlds(
     scenarios: Sequence[Scenario], planner: ContourPlanner, rngs: Sequence[np.random.Generator]
-) -> Iterator[list[tuple[int, StepRecord]]]:
+) -> Iterator[WorldsPose]:
     """`loop.simulate` of every scenario (worlds of one config, `batchable`) with full knowledge
-    and its own perturbation stream `rngs[w]`, stepped together: per pose k, the (world index,
-    StepRecord) of every world still running, each world's final pose included. A step's
+    and its own perturbation stream `rngs[w]`, stepped together: per pose k, the worlds still
+    running (`WorldsPose.records`: each world's StepRecord, its final pose included). A step's
     planner seconds are the batch's, shared equally among its worlds."""
     scenario = scenarios[0]  # what the worlds share: the troop's rules and the step limit
     seen = [exact(s.world.obstacles) for s in scenarios]
     batch, k = start_batch(scenarios), 0
+    draws = Draws(rngs, batch.m)
     while len(batch.worlds):
         proximity = batch.proximity()
         separation = proximity.smallest()
         arrived = batch.state.arrived.reshape(-1, batch.m).all(axis=1)
         ended = np.asarray(arrived | (k >= scenario.max_steps))
-        records = [
+        last = [
             (w, record(batch, i, k, None, float(separation[i]), 0.0, scenarios[w], seen[w]))
             for i, w in enumerate(batch.worlds.tolist())
             if ended[i]
         ]
         batch = batch.keep(~ended) if ended.any() else batch
         if not len(batch.worlds):
-            yield records
+            yield WorldsPose(k, last, None, None, separation[:0], 0.0, scenarios, seen)
             return
         started = time.perf_counter()
         clamping = clamp_at(scenario, planner) is ClampAt.start
@@ -344,11 +396,8 @@ def simulate_worlds(
         costs = batch_costs(batch, planner.config, proximity)
         headings = planner.contour.angles[costs.chosen]
         seconds = (time.perf_counter() - started) / len(batch.worlds)
-        for i, w in enumerate(batch.worlds.tolist()):
-            step = record(batch, i, k, costs, float(separation[i]), seconds, scenarios[w], seen[w])
-            records.append((w, step))
-        yield records
-        batch = advance(batch, headings, k, planner, scenario, rngs, proximity)
+        yield WorldsPose(k, last, batch, costs, separation, seconds, scenarios, seen)
+        batch = advance(batch, headings, k, planner, scenario, draws, proximity)
         k += 1
 
 

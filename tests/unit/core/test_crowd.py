@@ -1,5 +1,6 @@
 """scenario=crowd: the crossing layout (troop.core.crossing), max_steps derived from the layout,
-the repeated safe-distance shift (troop.core.planners.crowding) and a large troop that arrives."""
+the repeated safe-distance shift and the core guard (troop.core.planners.crowding) and a large
+troop that arrives."""
 
 from __future__ import annotations
 
@@ -16,9 +17,16 @@ from troop.core.behaviour import safe_distance_shift
 from troop.core.crossing import blocks, crossing_band, partner
 from troop.core.judge import run_seeds
 from troop.core.planners import make_planner
-from troop.core.planners.crowding import RepeatedShift, repeated_shift
+from troop.core.planners.crowding import (
+    EDGE,
+    CoreGuard,
+    RepeatedShift,
+    out_of_cores,
+    repeated_shift,
+)
 from troop.core.proximity import Proximity
 from troop.core.scenario import build_scenario, derived_max_steps, max_steps_bound
+from troop.core.world import Obstacles, core_distances
 
 
 @pytest.mark.parametrize(
@@ -102,13 +110,26 @@ def test_options_off_leave_the_logged_config_as_it_was(
     compose_config: Callable[..., Config],
 ) -> None:
     scenario = {"layout": {"n_vehicles": 0, "kind": "shuffled", "goal_spacing": None}}
-    logged = without_options_off({"scenario": {**scenario, "safe_passes": 1, "max_steps": 9}})
+    off = {"safe_passes": 1, "core_guard": False, "max_steps": 9}
+    logged = without_options_off({"scenario": {**scenario, **off}})
     assert logged == {"scenario": {"layout": {"n_vehicles": 0}, "max_steps": 9}}
-    crossing = {"layout": {"kind": "crossing", "goal_spacing": 3.0}, "safe_passes": 20}
+    crossing = {
+        "layout": {"kind": "crossing", "goal_spacing": 3.0},
+        "safe_passes": 20,
+        "core_guard": True,
+    }
     assert without_options_off({"scenario": crossing}) == {"scenario": crossing}
     config = compose_config("scenario=crowd")
-    planner = make_planner(config.planner, build_scenario(config.scenario, 0))
+    scenario_ = build_scenario(config.scenario, 0)
+    planner = make_planner(config.planner, scenario_)
     assert isinstance(planner, RepeatedShift) and planner.passes == 20
+    assert (
+        isinstance(planner.inner, CoreGuard)
+        and planner.inner.obstacles is scenario_.world.obstacles
+    )
+    unguarded = compose_config("scenario=crowd", "scenario.core_guard=false")
+    planner = make_planner(unguarded.planner, build_scenario(unguarded.scenario, 0))
+    assert isinstance(planner, RepeatedShift) and not isinstance(planner.inner, CoreGuard)
 
 
 def test_a_repeated_shift_spreads_a_squeezed_row() -> None:
@@ -151,6 +172,66 @@ def test_repeated_passes_move_only_movable_vehicles(seed: int, m: int, passes: i
         if done:
             break
     np.testing.assert_array_equal(moved, expected)
+
+
+CORES = Obstacles(
+    centres=np.array([[0.0, 0.0], [10.0, 0.0]]),
+    weights=np.array([1.0, 1.0]),
+    widths=np.array([1.0, 2.0]),
+)
+
+
+def test_the_guard_moves_a_vehicle_in_a_core_out_along_its_ray() -> None:
+    """Core radius 1.5: a vehicle at (0.6, 0.8) of the first core (width 1, 1.0 from the
+    centre) goes to (0.9, 1.2) (1.5); one at (10, -1) of the second (width 2, edge 3) to
+    (10, -3); one at a centre goes toward +x; parked ones and ones outside stay."""
+    positions = np.array([[0.6, 0.8], [10.0, -1.0], [0.0, 0.0], [0.3, 0.0], [5.0, 5.0]])
+    movable = np.array([True, True, True, False, True])
+    moved = out_of_cores(positions, movable, CORES, 1.5)
+    grow = 1.0 + EDGE
+    expected = [[0.9 * grow, 1.2 * grow], [10.0, -3.0 * grow], [1.5 * grow, 0.0], [0.3, 0.0]]
+    np.testing.assert_allclose(moved[:4], expected, rtol=1e-15)
+    np.testing.assert_array_equal(moved[3:], positions[3:])
+    clear = positions[[4]]
+    assert out_of_cores(clear, movable[[4]], CORES, 1.5) is clear
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 30), radius=st.floats(0.1, 2.0))
+def test_after_the_guard_no_movable_vehicle_is_inside_a_core(
+    seed: int, m: int, radius: float
+) -> None:
+    """Cores of these two obstacles never overlap (radius <= 2, centres 10 apart): every movable
+    vehicle ends outside every core, on the edge when it was moved, and parked ones stay."""
+    rng = np.random.default_rng(seed)
+    positions = rng.uniform(-4.0, 14.0, size=(m, 2)) * np.array([1.0, 0.4])
+    movable = rng.random(m) < 0.7
+    moved = out_of_cores(positions, movable, CORES, radius)
+    clearance = core_distances(moved, CORES).min(axis=1)
+    assert np.all(clearance[movable] >= radius)
+    np.testing.assert_array_equal(moved[~movable], positions[~movable])
+    shifted = np.any(moved != positions, axis=1)
+    np.testing.assert_allclose(clearance[shifted], radius * (1.0 + EDGE), rtol=1e-12)
+    was_inside = core_distances(positions, CORES).min(axis=1) < radius
+    assert shifted.tolist() == (was_inside & movable).tolist()
+
+
+def test_the_guard_ends_each_pass_and_counts_its_moves(
+    compose_config: Callable[..., Config],
+) -> None:
+    """Two vehicles 0.5 apart beside a core (width 1, radius 1), safe distance 0.8: the shift
+    pushes the left one from 1.1 to 0.95 of the centre, inside; the guard puts it on the edge;
+    repeated, the right one takes the whole push (the core none) and settles 0.8 away."""
+    config = compose_config("scenario=two_groups")  # the paper's planner: troop's split shift
+    paper = make_planner(config.planner, build_scenario(config.scenario, 0))
+    positions = np.array([[1.1, 0.0], [1.6, 0.0]])
+    movable = np.array([True, True])
+    guard = CoreGuard(paper, CORES, 1.0)
+    once = guard.keep_apart(positions, movable, 0.8, Proximity(positions))
+    np.testing.assert_allclose(once[:, 0], [1.0 + EDGE, 1.75])
+    assert guard.moved_out == 1
+    settled = RepeatedShift(guard, 60).keep_apart(positions, movable, 0.8, Proximity(positions))
+    np.testing.assert_allclose(settled[:, 0], [1.0 + EDGE, 1.8 + EDGE], atol=1e-6)
 
 
 def closest(points: np.ndarray) -> float:

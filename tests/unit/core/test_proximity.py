@@ -12,7 +12,7 @@ from scipy.spatial import cKDTree
 
 from troop.core.behaviour import safe_distance_shift
 from troop.core.planners.contour import neighbour_pairs
-from troop.core.proximity import Proximity
+from troop.core.proximity import DENSE, Proximity
 
 PROFILE = settings(max_examples=60, deadline=None, derandomize=True, database=None)
 RADII = [0.05, 0.8, 3.0]
@@ -140,6 +140,23 @@ def test_poses_moved_from_pose_to_pose_get_the_pairs_of_trees_of_their_own(
         expected = alone(world, [tree_pairs(positions[v], radius) for v in each])
         assert np.array_equal(proximity.pairs(radius), expected)
         assert proximity.smallest().tolist() == [tree_smallest(positions[v]) for v in each]
+
+
+@PROFILE
+@given(st.integers(0, 2**32 - 1), st.integers(1, 6), st.integers(1, DENSE), st.booleans())
+def test_small_worlds_of_one_size_get_the_smallest_separation_of_a_tree(
+    seed: int, worlds: int, m: int, close: bool
+) -> None:
+    """Worlds of m <= DENSE vehicles each, world-major (a batch): their nearest pairs over all
+    pairs give every world the separation a tree of its own gives, bit for bit (twins too)."""
+    rng = np.random.default_rng(seed)
+    positions = rng.uniform(-30.0, 30.0, (worlds * m, 2)) * (0.01 if close else 1.0)
+    positions[rng.random(worlds * m) < 0.1] = positions[0]
+    world = np.repeat(np.arange(worlds), m)
+    proximity = Proximity(positions, world)
+    assert proximity.blocks() is not None
+    expected = [tree_smallest(positions[v]) for v in blocks(world)]
+    assert proximity.smallest().tolist() == expected
 
 
 def test_a_world_of_one_vehicle_has_no_separation_and_no_pairs() -> None:

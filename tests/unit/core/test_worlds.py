@@ -17,7 +17,14 @@ from troop.core.planners.contour import ContourPlanner
 from troop.core.scenario import build_scenario
 from troop.core.seeding import stream
 from troop.core.state import StepRecord
-from troop.core.worlds import batchable, peaks_by_world, simulate_worlds, world_chunks
+from troop.core.worlds import (
+    DRAWN,
+    Draws,
+    batchable,
+    peaks_by_world,
+    simulate_worlds,
+    world_chunks,
+)
 
 FIELDS = ("positions", "displacement", "headings", "arrived", "arrival_step")
 TERMS = ("goal", "obstacle", "neighbour", "composite")
@@ -61,8 +68,8 @@ def test_every_world_steps_as_it_does_alone(
     rngs = [stream(c.seed, "perturbation") for c in configs]
     planner = planners[0]
     assert isinstance(planner, ContourPlanner)
-    for records in simulate_worlds(scenarios, planner, rngs):
-        for w, record in records:
+    for pose in simulate_worlds(scenarios, planner, rngs):
+        for w, record in pose.records():
             batched[w].append(record)
     lengths = set()
     for w, job in enumerate(zip(configs, scenarios, planners, strict=True)):
@@ -121,3 +128,15 @@ def test_peaks_by_world_are_each_worlds_own_call(dtype: type) -> None:
             weights[k], combine, dtype,
         )  # fmt: skip
         assert same(got[rows], own), w
+
+
+def test_draws_are_each_worlds_calls_of_its_own_stream() -> None:
+    """Blocks of DRAWN steps give each live world the (2, m) draws that step-by-step calls of
+    its own Generator give, across block boundaries, while worlds leave the batch."""
+    m, steps = 3, 2 * DRAWN + 5
+    draws = Draws([np.random.default_rng(s) for s in range(4)], m)
+    alone = [np.random.default_rng(s) for s in range(4)]
+    for k in range(steps):
+        live = np.array([0, 1, 2, 3] if k < DRAWN + 2 else [1, 3])
+        expected = np.concatenate([alone[w].random((2, m)) for w in live], axis=1)
+        assert same(draws.at(k, live), expected), k

@@ -3,7 +3,8 @@
 `PLANNERS` names each planner's config schema and how to build it: the app registers every schema
 with Hydra (as `<name>_planner_schema`, which the `planner` group's options extend) and
 `make_planner` builds, for one run of a scenario, the planner that a composed config's schema
-names (its safe-distance rule repeated as the scenario's `safe_passes` says). A planner that
+names (its safe-distance rule repeated and kept out of cores as the scenario's `safe_passes`
+and `core_guard` say). A planner that
 needs the run's facts (the vehicles' steps lambda_i, the sample time) is built from the config
 and the scenario; one built from its config alone is wrapped in `from_config`.
 """
@@ -23,7 +24,7 @@ from troop.config.schema import (
 )
 from troop.core.planners.base import DECISION_KINDS, Planner
 from troop.core.planners.contour import ContourPlanner
-from troop.core.planners.crowding import with_passes
+from troop.core.planners.crowding import for_crowds
 from troop.core.planners.khatib import KhatibPlanner
 from troop.core.planners.literal import LiteralPlanner
 from troop.core.planners.orca import OrcaPlanner
@@ -61,5 +62,5 @@ def make_planner(config: PlannerConfig, scenario: Scenario) -> Planner:
     """The planner that `config`'s schema names, for one run of `scenario`."""
     for schema, factory in PLANNERS.values():
         if type(config) is schema:
-            return with_passes(factory(config, scenario), scenario.safe_passes)
+            return for_crowds(factory(config, scenario), scenario)
     raise TypeError(f"no planner implements {type(config).__name__}")
