@@ -239,6 +239,31 @@ def closest(points: np.ndarray) -> float:
     return float((apart + np.eye(len(points)) * 1e9).min())
 
 
+HEAD_ON = (
+    "scenario=two_groups",
+    "scenario.starts=[[0,0],[0.8,0]]",
+    "scenario.goals=[[6,0],[-6,0]]",
+    "scenario.vehicle_goal=[0,1]",
+    "scenario.obstacles.count=0",
+    "scenario.max_steps=400",
+    "scenario.goal_tolerance=0.5",
+)
+
+
+@pytest.mark.parametrize(("escape", "arrives"), [("none", False), ("random_walk", True)])
+def test_a_head_on_pair_passes_only_with_the_escape_crowd_uses(
+    compose_config: Callable[..., Config], escape: str, arrives: bool
+) -> None:
+    """Two vehicles 0.8 apart on one line, each heading for the other's side (the stalls of
+    crowd at 1000 vehicles, seed 22): without an escape the faster one pushes the slower one
+    back along the line (Step 10 shifts along their axis) and it never arrives in 400 steps;
+    with crowd's random walk both arrive."""
+    config = compose_config(*HEAD_ON, f"planner/escape={escape}")
+    (verdict,) = run_seeds(config, [0])
+    assert verdict.arrived is arrives
+    assert compose_config("scenario=crowd").planner.escape.strategy.value == "random_walk"
+
+
 def test_a_crowd_of_160_arrives_without_contacts(compose_config: Callable[..., Config]) -> None:
     """The large-troop success test on a small troop: every vehicle arrives, no pair closer
     than two radii, no core entered (troop.core.judge), with scenario=crowd's defaults."""
