@@ -8,6 +8,7 @@ a comment per key, and the rules on values (`troop.config.rules`), checked after
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
@@ -392,40 +393,28 @@ class Config:
 
 def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     """The resolved config as logged and digested: options added after the first logs are left
-    out while they are off, so that a run that does not use them keeps its bytes (run.mcap,
-    digests, recording ids). Off: `sensing` at full knowledge, obstacles static, no escape,
-    float64 precision, the .rrd's `record.every` derived (null), one safe-distance pass and no
-    core guard, the shuffled layout."""
+    out while they are off (`OPTIONS_OFF`), so that a run that does not use them keeps its bytes
+    (run.mcap, digests, recording ids). Key order is kept."""
     logged = dict(resolved)
-    planner = logged.get("planner")
-    if isinstance(planner, dict):
-        off = {"escape"} if escape_off(planner.get("escape")) else set()
-        off |= {"precision"} if planner.get("precision") == Precision.float64.value else set()
-        logged["planner"] = {k: v for k, v in planner.items() if k not in off}
-    record = logged.get("record")
-    if isinstance(record, dict) and record.get("every") is None:
-        logged["record"] = {k: v for k, v in record.items() if k != "every"}
-    sensing = logged.get("sensing")
-    if isinstance(sensing, dict) and knows_everything(
-        sensing.get("range"), sensing.get("neighbour_range"), sensing.get("position_noise")
-    ):
-        del logged["sensing"]
-    scenario = logged.get("scenario")
-    if not isinstance(scenario, dict):
-        return logged
-    obstacles = scenario.get("obstacles")
-    if isinstance(obstacles, dict) and obstacles.get("motion") == ObstacleMotion.static.value:
-        kept = {k: v for k, v in obstacles.items() if k not in ("motion", "speed_range")}
-        scenario = {**scenario, "obstacles": kept}
-    off = {"safe_passes"} if scenario.get("safe_passes") == 1 else set()
-    off |= {"core_guard"} if scenario.get("core_guard") is False else set()
-    scenario = {k: v for k, v in scenario.items() if k not in off}
-    layout = scenario.get("layout")
-    if isinstance(layout, dict) and layout.get("kind") == LayoutKind.shuffled.value:
-        kept = {k: v for k, v in layout.items() if k not in ("kind", "goal_spacing")}
-        scenario = {**scenario, "layout": kept}
-    logged["scenario"] = scenario
+    for path, keys, off in OPTIONS_OFF:
+        logged = dropped(logged, path, keys, off)
     return logged
+
+
+def dropped(
+    tree: dict[str, Any],
+    path: tuple[str, ...],
+    keys: tuple[str, ...],
+    off: Callable[[dict[str, Any]], bool],
+) -> dict[str, Any]:
+    """`tree` with `keys` left out of its section at `path` when `off(section)` (copied along
+    the path only; a missing section: `tree` as it is)."""
+    if path:
+        section = tree.get(path[0])
+        if not isinstance(section, dict):
+            return tree
+        return {**tree, path[0]: dropped(section, path[1:], keys, off)}
+    return {k: v for k, v in tree.items() if k not in keys} if off(tree) else tree
 
 
 def escape_off(escape: Any) -> bool:
@@ -436,3 +425,31 @@ def escape_off(escape: Any) -> bool:
 def knows_everything(range: Any, neighbour_range: Any, position_noise: Any) -> bool:
     """Sensing is full: no range on obstacles or on neighbours, no noise."""
     return range is None and neighbour_range is None and position_noise == 0
+
+
+def full_sensing(sensing: Any) -> bool:
+    """A logged `sensing` section at full knowledge (`knows_everything`)."""
+    return isinstance(sensing, dict) and knows_everything(
+        sensing.get("range"), sensing.get("neighbour_range"), sensing.get("position_noise")
+    )
+
+
+# Options added after the first logs: (the section's path, the keys left out, when they are off).
+OPTIONS_OFF: list[tuple[tuple[str, ...], tuple[str, ...], Callable[[dict[str, Any]], bool]]] = [
+    (("planner",), ("escape",), lambda planner: escape_off(planner.get("escape"))),
+    (("planner",), ("precision",), lambda p: p.get("precision") == Precision.float64.value),
+    (("record",), ("every",), lambda record: record.get("every") is None),  # derived
+    ((), ("sensing",), lambda config: full_sensing(config.get("sensing"))),
+    (
+        ("scenario", "obstacles"),
+        ("motion", "speed_range"),
+        lambda obstacles: obstacles.get("motion") == ObstacleMotion.static.value,
+    ),
+    (("scenario",), ("safe_passes",), lambda scenario: scenario.get("safe_passes") == 1),
+    (("scenario",), ("core_guard",), lambda scenario: scenario.get("core_guard") is False),
+    (
+        ("scenario", "layout"),
+        ("kind", "goal_spacing"),
+        lambda layout: layout.get("kind") == LayoutKind.shuffled.value,
+    ),
+]
