@@ -6,9 +6,10 @@ Prints, for the default recording and for record=none, each launcher's wall time
 overhead (the core-seconds a sweep spends outside its runs' own wall time, `run.json`; for the
 batched launcher, whose runs overlap, its wall time per run), and the
 speed-up of joblib and batched over basic (targets: batched >= 10x with the default recording,
->= 30x with record=none). Then the batched simulator alone (troop.core.worlds, no Hydra, no
-recording): agent-steps per second at 4 vehicles x `--worlds` worlds of two_groups, against
-twice VMAS's figure for 4 agents x 256 worlds on CPU (about 180,000 agent-steps/s here).
+>= 30x with record=none). First, the batched simulator alone (troop.core.worlds, no Hydra, no
+recording): agent-steps per second at 4 vehicles x `--worlds` worlds of two_groups, counting
+the batch's steps and then with every world's StepRecords split off, against twice VMAS's
+figure for 4 agents x 256 worlds on CPU (about 180,000 agent-steps/s here).
 """
 
 from __future__ import annotations
@@ -36,7 +37,6 @@ VMAS = 180_000.0  # agent-steps/s, 4 agents x 256 worlds on this machine's CPU (
 def timed_sweep(folder: Path, runs: int, extra: list[str], overrides: list[str]) -> float:
     command = [sys.executable, "-m", "troop.run", "-m", f"seed=range(0,{runs})", *overrides]
     started = time.perf_counter()
-    # a record=none sweep exits 1 (its aggregate finds no run.mcap): the runs are complete
     subprocess.run([*command, *extra, f"hydra.sweep.dir={folder}"], capture_output=True)
     return time.perf_counter() - started
 
