@@ -16,6 +16,8 @@ any two worlds at least APART apart. Arrays: positions (m, D), world (m,) int, p
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -84,9 +86,10 @@ class Proximity:
         return result
 
     def search(self, radius: float) -> None:
-        """Find the pairs within `radius`: in the origin's pairs if they cover them, else in a
-        tree of these positions (then within radius (1 + SKIN))."""
-        cover = self.covering(radius)
+        """Find the pairs within `radius`: among all pairs of each world for small worlds
+        (`blocks`), in the origin's pairs if they cover them, else in a tree of these positions
+        (then within radius (1 + SKIN))."""
+        cover = self.within_blocks() if self.blocks() is not None else self.covering(radius)
         if cover is None:  # a tree of its own, reaching SKIN farther: it becomes an origin
             radius *= 1.0 + SKIN
             tree = cKDTree(self.points(), balanced_tree=False)
@@ -130,6 +133,11 @@ class Proximity:
         owner = None if self.world is None else self.world[chosen]
         return self.per_world(np.where(nearest < APART, nearest, np.inf), owner)[worlds]
 
+    def within_blocks(self) -> np.ndarray:
+        """(K, 2) every pair of one world, i < j, sorted by i then j (worlds of `blocks`)."""
+        worlds = self.n_worlds
+        return pairs_of_blocks(worlds, len(self.positions) // worlds)
+
     def blocks(self) -> np.ndarray | None:
         """(W, m, D) positions when the labels are W worlds of m <= DENSE vehicles, rows
         world-major (a batch's), else None."""
@@ -142,6 +150,17 @@ class Proximity:
         if not np.array_equal(self.world, np.repeat(np.arange(worlds), m)):
             return None
         return self.positions.reshape(worlds, m, -1)
+
+
+@functools.lru_cache(maxsize=16)
+def pairs_of_blocks(worlds: int, m: int) -> np.ndarray:
+    """(worlds m (m - 1) / 2, 2) every pair (i, j), i < j, within each of `worlds` world-major
+    blocks of m rows, sorted by i then j (read-only: shared by every pose of that shape)."""
+    i, j = np.triu_indices(m, 1)
+    first = (np.arange(worlds) * m)[:, None]
+    pairs = np.column_stack([(first + i).ravel(), (first + j).ravel()]).astype(np.intp)
+    pairs.flags.writeable = False
+    return pairs
 
 
 def nearest_in_blocks(blocks: np.ndarray) -> np.ndarray:

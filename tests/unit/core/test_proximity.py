@@ -144,11 +144,12 @@ def test_poses_moved_from_pose_to_pose_get_the_pairs_of_trees_of_their_own(
 
 @PROFILE
 @given(st.integers(0, 2**32 - 1), st.integers(1, 6), st.integers(1, DENSE), st.booleans())
-def test_small_worlds_of_one_size_get_the_smallest_separation_of_a_tree(
+def test_small_worlds_of_one_size_get_the_pairs_and_separation_of_a_tree(
     seed: int, worlds: int, m: int, close: bool
 ) -> None:
-    """Worlds of m <= DENSE vehicles each, world-major (a batch): their nearest pairs over all
-    pairs give every world the separation a tree of its own gives, bit for bit (twins too)."""
+    """Worlds of m <= DENSE vehicles each, world-major (a batch): their pairs and nearest
+    pairs over all pairs of each world give every world the pairs and the separation a tree of
+    its own gives, bit for bit (twins too), at this pose and a moved one."""
     rng = np.random.default_rng(seed)
     positions = rng.uniform(-30.0, 30.0, (worlds * m, 2)) * (0.01 if close else 1.0)
     positions[rng.random(worlds * m) < 0.1] = positions[0]
@@ -157,6 +158,12 @@ def test_small_worlds_of_one_size_get_the_smallest_separation_of_a_tree(
     assert proximity.blocks() is not None
     expected = [tree_smallest(positions[v]) for v in blocks(world)]
     assert proximity.smallest().tolist() == expected
+    for pose in (proximity, proximity.moved(positions + rng.normal(0.0, 0.3, positions.shape))):
+        for radius in (0.5, 8.0, 40.0):
+            each = [tree_pairs(pose.positions[v], radius) for v in blocks(world)]
+            assert np.array_equal(pose.pairs(radius), alone(world, each))
+        expected = [tree_smallest(pose.positions[v]) for v in blocks(world)]
+        assert pose.smallest().tolist() == expected
 
 
 def test_a_world_of_one_vehicle_has_no_separation_and_no_pairs() -> None:
