@@ -165,13 +165,13 @@ def pairs_of_blocks(worlds: int, m: int) -> np.ndarray:
 
 def nearest_in_blocks(blocks: np.ndarray) -> np.ndarray:
     """(w, m, D) worlds -> (w,) the smallest distance between two vehicles of each (inf: fewer
-    than two), over all pairs: sqrt of the least squared distance summed as a tree sums it, so
-    the tree's own figure."""
-    if blocks.shape[1] < 2:
-        return np.full(len(blocks), np.inf)
-    i, j = np.triu_indices(blocks.shape[1], 1)
-    gap = (blocks[:, j] - blocks[:, i]).reshape(-1, blocks.shape[2])  # (w K, D)
-    squared = squared_norms(gap).reshape(len(blocks), -1)
+    than two), over all pairs (`pairs_of_blocks`): sqrt of the least squared distance summed as
+    a tree sums it, so the tree's own figure."""
+    worlds, m, dims = blocks.shape
+    if m < 2:
+        return np.full(worlds, np.inf)
+    flat, pairs = blocks.reshape(-1, dims), pairs_of_blocks(worlds, m)
+    squared = squared_norms(flat[pairs[:, 1]] - flat[pairs[:, 0]]).reshape(worlds, -1)
     return np.sqrt(squared.min(axis=1))
 
 

@@ -55,7 +55,7 @@ def repeated_shift(
 
 
 class RepeatedShift(Wrapped):
-    """`inner`, its safe-distance rule repeated up to `passes` times a step (`with_passes`)."""
+    """`inner`, its safe-distance rule repeated up to `passes` times a step (`for_crowds`)."""
 
     def __init__(self, inner: Planner, passes: int) -> None:
         super().__init__(inner)
@@ -118,15 +118,11 @@ class CoreGuard(Wrapped):
         return guarded
 
 
-def with_passes(planner: Planner, passes: int) -> Planner:
-    """`planner` with its safe-distance rule repeated up to `passes` times (itself for 1)."""
-    return planner if passes == 1 else RepeatedShift(planner, passes)
-
-
 def for_crowds(planner: Planner, scenario: Scenario) -> Planner:
     """`planner` with the scenario's crowd options: its safe-distance rule kept out of the
     (static) obstacles' cores when `core_guard`, then repeated `safe_passes` times (each pass
     guarded); itself when both are off."""
     if scenario.core_guard:
         planner = CoreGuard(planner, scenario.world.obstacles, scenario.core_radius)
-    return with_passes(planner, scenario.safe_passes)
+    passes = scenario.safe_passes
+    return planner if passes == 1 else RepeatedShift(planner, passes)
