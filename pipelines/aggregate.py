@@ -139,19 +139,21 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     """One run's metrics (fresh or recomputed), or its failure; swept values from its config,
     lists (the discovery steps) as JSON text."""
     row: dict[str, Any] = {"run": str(folder)}
+    config = read_yaml(folder / ".hydra" / "config.yaml")
+    config = config if isinstance(config, dict) else {}
     failure = read_failure(folder)
     if failure is not None:
-        return {**row, **composed(folder, swept), "status": "failed", "reason": failure}
-    if unlogged(folder):
+        return {**row, **composed(config, swept), "status": "failed", "reason": failure}
+    if unlogged(folder, config):
         reason = "record.mcap=false: the run wrote no log to summarise"
-        return {**row, **composed(folder, swept), "status": UNLOGGED, "reason": reason}
+        return {**row, **composed(config, swept), "status": UNLOGGED, "reason": reason}
     try:
         verified, summary = verified_metrics(folder)
     except LogError as error:  # failed; incomplete if it stopped before its first step
-        return {**row, **composed(folder, swept), "status": error.status, "reason": str(error)}
+        return {**row, **composed(config, swept), "status": error.status, "reason": str(error)}
     except Exception as error:  # a log this version cannot summarise: its row, not a crash
         reason = f"{folder}: cannot be summarised ({type(error).__name__}: {error})"
-        return {**row, **composed(folder, swept), "status": "failed", "reason": reason}
+        return {**row, **composed(config, swept), "status": "failed", "reason": reason}
     config = summary.pop("config")
     summary.pop("inputs", None)
     summary = {k: json.dumps(v) if isinstance(v, list) else v for k, v in summary.items()}
@@ -159,21 +161,19 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     return {**row, **values, **summary, **row, "verified": verified}  # its folder now, if moved
 
 
-def composed(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
+def composed(config: dict[str, Any], swept: dict[str, Any]) -> dict[str, Any]:
     """A run without metrics: its swept values and scenario name from the config Hydra composed
-    for it (`.hydra/config.yaml`; the overrides' own values where that does not say), and
-    `verified` False."""
-    config = read_yaml(folder / ".hydra" / "config.yaml")
-    config = config if isinstance(config, dict) else {}
+    for it (`config`, its `.hydra/config.yaml`; the overrides' own values where that does not
+    say), and `verified` False."""
     values = {key: swept_value(lookup(config, key), swept[key]) for key in swept}
     name = lookup(config, "scenario.name")
     return {**values, **({} if name is None else {"scenario": name}), "verified": False}
 
 
-def unlogged(folder: Path) -> bool:
-    """A finished run (its run.json is there) whose config told it to write no run.mcap."""
-    config = read_yaml(folder / ".hydra" / "config.yaml")
-    wanted = lookup(config, "record.mcap") if isinstance(config, dict) else None
+def unlogged(folder: Path, config: dict[str, Any]) -> bool:
+    """A finished run (its run.json is there) whose config (`config`, as composed) told it to
+    write no run.mcap."""
+    wanted = lookup(config, "record.mcap")
     recorded = read_recorded(folder)
     return wanted is False and recorded.outputs is not None and LOG_FILE not in recorded.outputs
 

@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import pytest
+import yaml
 from support.cli import Cli
 
 BATCHED = "hydra/launcher=batched"
@@ -18,6 +20,16 @@ TIMED = ("planner_ms_per_step", "run", "wall_seconds")  # metrics.json keys that
 
 def jobs(folder: Path) -> list[Path]:
     return sorted(p.parent for p in folder.glob("*/.hydra"))
+
+
+def hydra_section(job: Path) -> dict[str, Any]:
+    """A job's .hydra/hydra.yaml without what names its launcher and its sweep folder."""
+    hydra = yaml.safe_load((job / ".hydra" / "hydra.yaml").read_text())["hydra"]
+    hydra.pop("launcher"), hydra.pop("sweep"), hydra["runtime"].pop("output_dir")
+    hydra["runtime"]["choices"].pop("hydra/launcher")
+    own = ("hydra/launcher", "hydra.sweep.dir")
+    hydra["overrides"]["hydra"] = [o for o in hydra["overrides"]["hydra"] if not o.startswith(own)]
+    return hydra
 
 
 def metrics(job: Path) -> dict[str, object]:
@@ -46,11 +58,32 @@ def test_batched_jobs_are_the_runs_alone(cli: Cli, grid: tuple[str, ...]) -> Non
     for a, b in zip(alone, together, strict=True):
         for name in SAME:
             assert (a / name).read_bytes() == (b / name).read_bytes(), (a.name, name)
+        assert hydra_section(a) == hydra_section(b), a.name
         assert metrics(a) == metrics(b), a.name
     table = [pd.read_csv(cli.cwd / f / "runs.csv").sort_values("run") for f in ("basic", "batched")]
     pd.testing.assert_frame_equal(
         table[0][METRICS].reset_index(drop=True), table[1][METRICS].reset_index(drop=True)
     )
+
+
+def test_batched_jobs_without_a_log_are_the_runs_alone(cli: Cli) -> None:
+    """record=none: the worlds are tallied over the batch (no per-world records): the same
+    outcome lines, steps and .hydra/ as each run alone."""
+    grid = ("scenario=two_groups", "seed=0,1,2", "scenario.max_steps=80", "record=none")
+    basic = cli.sweep(*grid, sweep_dir=Path("basic"))
+    batched = cli.sweep(*grid, BATCHED, sweep_dir=Path("batched"))
+    assert basic.returncode == 0 and batched.returncode == 0, basic.stderr + batched.stderr
+    assert "3 of 3 complete (3 without a log" in batched.stdout
+    alone, together = jobs(cli.cwd / "basic"), jobs(cli.cwd / "batched")
+    assert len(alone) == 3 and [j.name for j in alone] == [j.name for j in together]
+    for a, b in zip(alone, together, strict=True):
+        for name in ("run.log", ".hydra/config.yaml", ".hydra/overrides.yaml"):
+            assert (a / name).read_bytes() == (b / name).read_bytes(), (a.name, name)
+        assert hydra_section(a) == hydra_section(b), a.name
+        timing = [json.loads((j / "timing.json").read_text()) for j in (a, b)]
+        assert timing[0]["steps"] == timing[1]["steps"] > 0
+        assert len(timing[1]["planner_seconds"]) == timing[1]["steps"]
+        assert not (b / "run.mcap").exists()
 
 
 def test_a_batched_sweep_resumes_and_redoes_only_what_is_incomplete(cli: Cli) -> None:

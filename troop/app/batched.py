@@ -14,14 +14,16 @@ from __future__ import annotations
 import copy
 import importlib.util
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any
 
 import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import Override
 from hydra.core.utils import (
     JobReturn,
     JobRuntime,
@@ -54,10 +56,16 @@ def expose_plugin() -> None:
         hydra_plugins.__path__ = [*hydra_plugins.__path__, folder]
 
 
+@lru_cache(maxsize=4096)
+def parsed_overrides(overrides: tuple[str, ...]) -> tuple[Override, ...]:
+    """A job's overrides parsed (once: the sweeper, the grouping and the job each ask)."""
+    return tuple(OverridesParser.create().parse_overrides(list(overrides)))
+
+
 def group_key(overrides: Sequence[str]) -> tuple[int, tuple[str, ...]] | None:
     """A job's overrides without its one `seed=` override, and where that was (None: it has
     no seed override, or more than one)."""
-    parsed = OverridesParser.create().parse_overrides(list(overrides))
+    parsed = parsed_overrides(tuple(overrides))
     seeds = [i for i, o in enumerate(parsed) if o.key_or_group == SEED and o.package is None]
     if len(seeds) != 1:
         return None
@@ -95,7 +103,7 @@ class SeedGroups:
         if held is None:
             return copy.deepcopy(self.base(master_config, sweep_overrides))
         scratch = held[1]
-        seed = OverridesParser.create().parse_override(sweep_overrides[key[0]])
+        seed = parsed_overrides(tuple(sweep_overrides))[key[0]]
         try:
             OmegaConf.update(scratch, SEED, seed.value(), merge=True)
         except Exception:  # a bad seed: Hydra's composition says what is wrong, as it would
@@ -120,21 +128,34 @@ class SeedGroups:
         return job_config(self.base(master_config, overrides), overrides, index)
 
 
+@dataclass(frozen=True)
+class JobKeys:
+    """What Hydra sets apart in the config of a job of a seed group."""
+
+    seed: Any  # the seed override's value
+    task: list[str]  # hydra.overrides.task
+    override_dirname: str  # hydra.job.override_dirname
+
+
+def job_keys(base: DictConfig, overrides: Sequence[str]) -> JobKeys:
+    """The per-job keys of the job of `overrides` (`base`: a composed config of its group)."""
+    app = [o for o in parsed_overrides(tuple(overrides)) if not o.is_hydra_override()]
+    seed = next(o for o in app if o.key_or_group == SEED)
+    dirname = base.hydra.job.config.override_dirname
+    lines = sorted(str(o.input_line) for o in app if o.key_or_group not in dirname.exclude_keys)
+    joined = dirname.item_sep.join(lines).replace("=", dirname.kv_sep)
+    return JobKeys(seed.value(), [str(o.input_line) for o in app], joined)
+
+
 def job_config(base: DictConfig, overrides: Sequence[str], index: int) -> DictConfig:
     """`base` (the composed config of a job of the same group) as Hydra composes it for a job
     with these overrides: its seed, its task overrides, its override_dirname; id and num."""
     config = copy.deepcopy(base)
-    parsed = OverridesParser.create().parse_overrides(list(overrides))
-    app = [o for o in parsed if not o.is_hydra_override()]
-    seed = next(o for o in app if o.key_or_group == SEED)
-    OmegaConf.update(config, SEED, seed.value(), merge=True)
-    dirname = config.hydra.job.config.override_dirname
+    keys = job_keys(base, overrides)
+    OmegaConf.update(config, SEED, keys.seed, merge=True)
     with open_dict(config):
-        config.hydra.overrides.task = [o.input_line for o in app]
-        lines = sorted(str(o.input_line) for o in app if o.key_or_group not in dirname.exclude_keys)
-        config.hydra.job.override_dirname = dirname.item_sep.join(lines).replace(
-            "=", dirname.kv_sep
-        )
+        config.hydra.overrides.task = keys.task
+        config.hydra.job.override_dirname = keys.override_dirname
         config.hydra.job.id = index
         config.hydra.job.num = index
     return config
@@ -158,50 +179,81 @@ def launch(
     configure_log(config.hydra.hydra_logging, config.hydra.verbose)
     Path(str(config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
     returns: dict[int, JobReturn] = {}
-    loader = setup.context.config_loader
-    assert isinstance(loader, SeedGroups)  # the launcher's setup put it there
     for group in seed_groups(job_overrides):
         for start in range(0, len(group), batch_size):
             indices = group[start : start + batch_size]
-            configs = [loader.job(config, job_overrides[i], initial_job_idx + i) for i in indices]
-            returns.update(zip(indices, run_group(setup, configs), strict=True))
+            overrides = [job_overrides[i] for i in indices]
+            numbers = [initial_job_idx + i for i in indices]
+            returns.update(zip(indices, run_chunk(setup, overrides, numbers), strict=True))
     return [returns[i] for i in range(len(job_overrides))]
+
+
+def run_chunk(
+    setup: Launch, overrides: Sequence[Sequence[str]], numbers: Sequence[int]
+) -> list[JobReturn]:
+    """The jobs of one batch of a group (their overrides, their job numbers): from the
+    group's template when it has one (`troop.app.seed_jobs`), else each composed."""
+    from troop.app.seed_jobs import seed_template, start_seed_job
+
+    loader = setup.context.config_loader
+    assert isinstance(loader, SeedGroups)  # the launcher's setup put it there
+    template = seed_template(setup, loader, overrides)
+    if template is not None:
+        starts = [
+            partial(start_seed_job, setup, template, o, n)
+            for o, n in zip(overrides, numbers, strict=True)
+        ]
+        return run_group(setup, starts)
+    configs = [loader.job(setup.config, o, n) for o, n in zip(overrides, numbers, strict=True)]
+    if not batchable_jobs(configs):
+        return [run_alone(setup, config) for config in configs]
+    return run_group(setup, [partial(start_composed, setup, config) for config in configs])
 
 
 def batchable_jobs(configs: Sequence[DictConfig]) -> bool:
     """Jobs that the batch can run in this process, side by side: more than one, none of
     which changes directory or sets its environment."""
-    hydra = configs[0].hydra
-    return len(configs) > 1 and not hydra.job.chdir and not hydra.job.env_set
+    return len(configs) > 1 and side_by_side(configs[0])
 
 
-def run_group(setup: Launch, configs: Sequence[DictConfig]) -> list[JobReturn]:
-    """The jobs of a group (configs of one group), batched when they can be."""
-    if not batchable_jobs(configs):
-        return [run_alone(setup, config) for config in configs]
+def side_by_side(config: DictConfig) -> bool:
+    """Whether jobs of `config`'s group can run in one process: none changes directory or
+    sets its environment."""
+    return not config.hydra.job.chdir and not config.hydra.job.env_set
+
+
+@dataclass(frozen=True)
+class Started:
+    """A job whose folder is made as Hydra's run_job makes it, up to its task."""
+
+    resolved: dict[str, Any]  # its resolved config
+    composed: Callable[[], DictConfig]  # its composed config without Hydra's section
+    out_dir: Path
+    name: str  # its overrides, as its lines name it
+    end: Callable[[str], JobReturn]  # run_job's end, given the job's outcome line
+
+
+def run_group(setup: Launch, starts: Sequence[Callable[[], Started]]) -> list[JobReturn]:
+    """Start each job of a group, then run them as one batch (troop.app.batched_runs)."""
     from troop.app.batched_runs import BatchJob, begin, run_batch  # numpy: once jobs run
     from troop.app.session import Prepared
 
     returns: dict[int, JobReturn] = {}
     jobs: list[BatchJob] = []
     like: Prepared | None = None
-    for position, config in enumerate(configs):
-        begun = begin_job(setup, config)
+    for position, start in enumerate(starts):
+        started = start()
 
-        def done(outcome: str, position: int = position, begun: Begun = begun) -> None:
-            returns[position] = end_job(setup, begun, outcome)
+        def done(outcome: str, position: int = position, end: Any = started.end) -> None:
+            returns[position] = end(outcome)
 
-        job = BatchJob(
-            begun.task_cfg,
-            Path(config.hydra.runtime.output_dir),
-            config.hydra.job.override_dirname or "defaults",
-            done,
-        )
+        job = BatchJob(started.resolved, started.composed, started.out_dir, started.name, done)
         begin(job, like)
         like = like or job.prepared  # the others take its checked config
         jobs.append(job)
+    configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
     run_batch(jobs)
-    return [returns[i] for i in range(len(configs))]
+    return [returns[i] for i in range(len(starts))]
 
 
 def run_alone(setup: Launch, config: DictConfig) -> JobReturn:
@@ -215,6 +267,25 @@ def run_alone(setup: Launch, config: DictConfig) -> JobReturn:
     )
     configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
     return job_return
+
+
+def start_composed(setup: Launch, config: DictConfig) -> Started:
+    """A job of its own composed config started (`begin_job`)."""
+    from troop.app.configs import resolved_config
+
+    begun = begin_job(setup, config)
+    return Started(
+        resolved_config(begun.task_cfg),
+        lambda: begun.task_cfg,
+        Path(config.hydra.runtime.output_dir),
+        job_name(config.hydra.job.override_dirname),
+        partial(end_job, setup, begun),
+    )
+
+
+def job_name(override_dirname: str) -> str:
+    """How a job's lines name it: its overrides."""
+    return override_dirname or "defaults"
 
 
 @dataclass
@@ -241,13 +312,10 @@ def begin_job(setup: Launch, config: DictConfig) -> Begun:
     for runtime in (config.hydra.runtime, hydra_cfg.hydra.runtime):
         with read_write(runtime), open_dict(runtime):
             runtime.output_dir = os.path.abspath(output_dir)
-    ret = JobReturn()
     task_cfg = task_config(config)
-    ret.cfg = task_cfg
-    ret.hydra_cfg = hydra_cfg
-    ret.overrides = OmegaConf.to_container(config.hydra.overrides.task)
+    overrides = OmegaConf.to_container(config.hydra.overrides.task)
+    ret = started_return(overrides, task_cfg, hydra_cfg)
     Path(output_dir).mkdir(parents=True, exist_ok=True)
-    ret.working_dir = os.getcwd()
     configure_log(config.hydra.job_logging, config.hydra.verbose)
     if config.hydra.output_subdir is not None:
         hydra_output = Path(config.hydra.runtime.output_dir) / Path(config.hydra.output_subdir)
@@ -257,6 +325,16 @@ def begin_job(setup: Launch, config: DictConfig) -> Begun:
     setup.context.callbacks.on_job_start(config=config, task_function=setup.task_function)
     HydraConfig.instance().cfg = previous
     return Begun(config, task_cfg, ret)
+
+
+def started_return(overrides: Any, cfg: DictConfig | None, hydra_cfg: Any) -> JobReturn:
+    """run_job's JobReturn of a job that starts (its task overrides, configs and directory)."""
+    ret = JobReturn()
+    ret.cfg = cfg
+    ret.hydra_cfg = hydra_cfg
+    ret.overrides = overrides
+    ret.working_dir = os.getcwd()
+    return ret
 
 
 def task_config(config: DictConfig) -> DictConfig:
@@ -278,7 +356,11 @@ YamlDumper.add_representer(str, get_omega_conf_dumper().str_representer)  # type
 
 def save_yaml(cfg: Any, filename: str, folder: Path) -> None:
     """Hydra's _save_config: `cfg` as OmegaConf.to_yaml writes it, into `folder`/`filename`."""
-    container = OmegaConf.to_container(cfg, enum_to_str=True)
+    dump_yaml(OmegaConf.to_container(cfg, enum_to_str=True), filename, folder)
+
+
+def dump_yaml(container: Any, filename: str, folder: Path) -> None:
+    """`container` (a config's plain containers) as OmegaConf.to_yaml writes its config."""
     text = yaml.dump(
         container, default_flow_style=False, allow_unicode=True, sort_keys=False, Dumper=YamlDumper
     )
@@ -288,24 +370,36 @@ def save_yaml(cfg: Any, filename: str, folder: Path) -> None:
 
 
 def end_job(setup: Launch, begun: Begun, outcome: str) -> JobReturn:
-    """Hydra's run_job from the task's end: the outcome in run.log (and a progress line on a
-    terminal, as `troop.app.jobs` writes them), on_job_end."""
-    from troop.app.jobs import report
-
+    """Hydra's run_job from the task's end: `ended`, then on_job_end."""
     config, ret = begun.config, begun.ret
     previous = HydraConfig.instance().cfg
     HydraConfig.instance().cfg = ret.hydra_cfg  # type: ignore[assignment]  # begin_job's
-    configure_log(config.hydra.job_logging, config.hydra.verbose)
-    report(
-        Path(config.hydra.runtime.output_dir),
-        config.hydra.job.override_dirname or "defaults",
-        outcome,
+    name = job_name(config.hydra.job.override_dirname)
+    ended(
+        setup, ret, config.hydra.job_logging, Path(config.hydra.runtime.output_dir), name, outcome
     )
-    ret.return_value = None
-    ret.status = JobStatus.COMPLETED
-    ret.task_name = JobRuntime.instance().get("name")
-    _flush_loggers()
     setup.context.callbacks.on_job_end(config=config, job_return=ret)
     HydraConfig.instance().cfg = previous
     configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
     return ret
+
+
+def ended(
+    setup: Launch,
+    ret: JobReturn,
+    job_logging: Callable[[Any], None],
+    out_dir: Path,
+    name: str,
+    outcome: str,
+) -> None:
+    """A job's end as run_job's: its outcome in its run.log (and a progress line on a
+    terminal, as `troop.app.jobs` writes them), its JobReturn completed. `job_logging`
+    configures the job's logging, given Hydra's verbose setting."""
+    from troop.app.jobs import report
+
+    job_logging(setup.config.hydra.verbose)
+    report(out_dir, name, outcome)
+    ret.return_value = None
+    ret.status = JobStatus.COMPLETED
+    ret.task_name = JobRuntime.instance().get("name")
+    _flush_loggers()

@@ -15,26 +15,39 @@ from collections.abc import Callable, Sequence
 from contextlib import ExitStack, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 from omegaconf import DictConfig
 
 from troop.app import signals
-from troop.app.jobs import LOCKED, job_error, job_start, judged
+from troop.app.jobs import LOCKED, job_error, job_start
 from troop.app.report import describe_line
-from troop.app.session import OpenRun, Prepared, finish_run, opened, prepare, run_prepared
+from troop.app.session import (
+    OpenRun,
+    Prepared,
+    built,
+    finish_run,
+    opened,
+    prepare,
+    reseeded_resolved,
+    run_prepared,
+)
 from troop.app.signals import interrupts_held
 from troop.app.sweep import job_lock
+from troop.core.loop import RunTally
 from troop.core.planners.contour import ContourPlanner
 from troop.core.seeding import stream
 from troop.core.state import StepRecord
-from troop.core.worlds import batchable, simulate_worlds
+from troop.core.worlds import WorldsPose, batchable, simulate_worlds
 
 
 @dataclass
 class BatchJob:
     """One sweep job of a batch, from its lock to its outcome."""
 
-    cfg: DictConfig  # the job's composed config, without Hydra's section
+    resolved: dict[str, Any]  # the job's resolved config (what its run.json digests)
+    composed: Callable[[], DictConfig]  # its composed config without Hydra's section, when asked
     out_dir: Path
     name: str  # its overrides, as its failure lines name it
     done: Callable[[str], None]  # called once with the job's outcome line
@@ -72,6 +85,12 @@ class BatchJob:
         if step.costs is None:
             self.finish()
 
+    def settle(self, tally: RunTally) -> None:
+        """Its run's tally, made without its records (`Tallies`); the run is finished."""
+        if self.current is not None:  # else failed: its world ran on, unrecorded
+            self.current.recording.tally = tally
+            self.finish()
+
     def finish(self) -> None:
         """After its last pose: close its recorders, then timing, metrics and run.json."""
         assert self.current is not None
@@ -84,7 +103,7 @@ class BatchJob:
         except Exception as error:
             self.fail(error)
             return
-        self.end(describe_line(tally, judged(self.cfg)))
+        self.end(describe_line(tally, judged(self.prepared)))
 
 
 def begin(job: BatchJob, like: Prepared | None = None) -> None:
@@ -93,15 +112,21 @@ def begin(job: BatchJob, like: Prepared | None = None) -> None:
     if not job.held.enter_context(job_lock(job.out_dir)):
         job.end(LOCKED)
         return
-    early = job_start(job.cfg, job.out_dir, job.name)
+    early = job_start(job.resolved, job.out_dir, job.name)
     if early is not None:
         job.end(early)
         return
     job.started = time.perf_counter()
     try:
-        job.prepared = prepare(job.cfg, like=like)
+        checked = None if like is None else reseeded_resolved(like, job.resolved)
+        job.prepared = prepare(job.composed()) if checked is None else built(*checked)
     except Exception as error:
         job.fail(error)
+
+
+def judged(prepared: Prepared | None) -> bool:
+    """Whether the job's run is judged (its scenario has a goal tolerance)."""
+    return prepared is not None and prepared.scenario.goal_tolerance is not None
 
 
 def run_alone(job: BatchJob, prepared: Prepared) -> None:
@@ -111,7 +136,7 @@ def run_alone(job: BatchJob, prepared: Prepared) -> None:
     except Exception as error:
         job.fail(error)
         return
-    job.end(describe_line(tally, judged(job.cfg)))
+    job.end(describe_line(tally, judged(prepared)))
 
 
 def step_together(jobs: Sequence[BatchJob]) -> None:
@@ -133,8 +158,15 @@ def step_together(jobs: Sequence[BatchJob]) -> None:
     rngs = [stream(p.config.seed, "perturbation") for p in prepared]
     planner = prepared[0].planner
     assert isinstance(planner, ContourPlanner)  # batchable
+    silent = all(job.current is None or job.current.recording.silent for job in live)
+    tallies = Tallies(len(live)) if silent else None
     try:
         for pose in simulate_worlds(scenarios, planner, rngs):
+            if tallies is not None:
+                tallies.add(pose)
+                for w, step in pose.ended:
+                    live[w].settle(tallies.tally(w, step))
+                continue
             with interrupts_held():  # once around every world's writes of this step
                 written = [(live[w], step) for w, step in pose.records() if feed(live[w], step)]
             for job, step in written:
@@ -143,6 +175,30 @@ def step_together(jobs: Sequence[BatchJob]) -> None:
         for job in live:
             if not job.ended:
                 job.fail(error)
+
+
+class Tallies:
+    """The tallies of worlds whose runs record nothing, kept over the batch: per world its
+    smallest separation so far, per pose the planner seconds each live world took (a world
+    is live from pose 0 until it ends). A world's RunTally, made at its final pose, is the one
+    its records would have added up to."""
+
+    def __init__(self, worlds: int) -> None:
+        self.min_separation = np.full(worlds, np.inf)  # (W,)
+        self.seconds: list[float] = []  # per pose
+
+    def add(self, pose: WorldsPose) -> None:
+        if pose.batch is not None:
+            worlds = pose.batch.worlds
+            self.min_separation[worlds] = np.minimum(self.min_separation[worlds], pose.separation)
+            self.seconds.append(pose.seconds)
+
+    def tally(self, world: int, final: StepRecord) -> RunTally:
+        """World `world`'s tally, given its final record (poses 0..K-1 had a decision)."""
+        steps = final.step
+        tally = RunTally(steps, float(self.min_separation[world]), self.seconds[:steps])
+        tally.add(final)
+        return tally
 
 
 def feed(job: BatchJob, step: StepRecord) -> bool:

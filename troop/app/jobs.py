@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import sys
 from pathlib import Path
+from typing import Any
 
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
@@ -45,7 +46,7 @@ def report(out_dir: Path, job: str, outcome: str) -> None:
 
 
 def job_outcome(cfg: DictConfig, out_dir: Path, job: str) -> str:
-    early = job_start(cfg, out_dir, job)
+    early = job_start(resolved_config(cfg), out_dir, job)
     if early is not None:
         return early
     try:
@@ -59,10 +60,10 @@ def judged(cfg: DictConfig) -> bool:
     return OmegaConf.select(cfg, "scenario.goal_tolerance", default=None) is not None
 
 
-def job_start(cfg: DictConfig, out_dir: Path, job: str) -> str | None:
-    """The outcome of a job that is not to run (complete, or another config's folder), else
-    None, its folder cleared of an incomplete run's outputs."""
-    state = job_state(out_dir, digest(resolved_config(cfg)))
+def job_start(resolved: dict[str, Any], out_dir: Path, job: str) -> str | None:
+    """The outcome of a job (of the resolved config `resolved`) that is not to run (complete,
+    or another config's folder), else None, its folder cleared of an incomplete run's outputs."""
+    state = job_state(out_dir, digest(resolved))
     if state == "complete":
         (out_dir / FAILED).unlink(missing_ok=True)  # left by an earlier attempt, now stale
         return "skipped: complete with the same config"

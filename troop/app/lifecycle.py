@@ -31,6 +31,11 @@ class Recording:
         self.started: list[Recorder] = []
         self.tally = RunTally()
 
+    @property
+    def silent(self) -> bool:
+        """Whether there is no recorder: only the tally takes the steps."""
+        return not self.every
+
     def start(self) -> None:
         if self.every:
             with interrupts_held():  # a signal now arrives once all are open: it closes them

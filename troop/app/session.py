@@ -89,14 +89,19 @@ def prepare(cfg: DictConfig, keep: bool = False, like: Prepared | None = None) -
         resolved = resolved_config(cfg)
     else:
         config, resolved = checked
+    prepared = built(config, resolved)
+    kept = prepared if keep else None
+    return prepared
+
+
+def built(config: Config, resolved: dict[str, Any]) -> Prepared:
+    """The scenario and planner of a checked config (`resolved`: its resolved form)."""
     check_memory(config)  # before the scenario's arrays: the estimate needs the config only
     scenario = build_scenario(config.scenario, config.seed)
     planner = make_planner(config.planner, scenario)
     check_contour(scenario, planner.contour)
     check_vehicle_indices(config.record.costs.listed, scenario.n_vehicles)
-    prepared = Prepared(config, scenario, planner, resolved)
-    kept = prepared if keep else None
-    return prepared
+    return Prepared(config, scenario, planner, resolved)
 
 
 def reseeded(like: Prepared, cfg: DictConfig) -> tuple[Config, dict[str, Any]] | None:
@@ -106,6 +111,14 @@ def reseeded(like: Prepared, cfg: DictConfig) -> tuple[Config, dict[str, Any]] |
         resolved = resolved_config(cfg)
     except OmegaConfBaseException:  # load_config says what is wrong
         return None
+    return reseeded_resolved(like, resolved)
+
+
+def reseeded_resolved(
+    like: Prepared, resolved: dict[str, Any]
+) -> tuple[Config, dict[str, Any]] | None:
+    """`like`'s Config with the seed of `resolved` (a resolved config), when the two differ in
+    their seed alone (else None)."""
     seed = resolved.get("seed")
     if type(seed) is not int or resolved != {**like.resolved, "seed": seed}:
         return None
