@@ -41,7 +41,7 @@ from troop.core.peaks import (
 from troop.core.planners.base import CostTerms, Planner
 from troop.core.planners.contour import (
     ContourPlanner,
-    contour_angles,
+    contour_directions,
     goal_cost,
     neighbour_pairs,
 )
@@ -141,18 +141,18 @@ def start_batch(scenarios: Sequence[Scenario]) -> Batch:
 
 def world_chunks(counts: np.ndarray, limit: int) -> list[tuple[int, int]]:
     """(W,) peak rows per world -> [(first, end)] runs of whole worlds with rows, each with at
-    most `limit` rows (or one world); leading worlds without rows are left out."""
+    most `limit` rows (or one world), greedily from the first; worlds without rows at a run's
+    start are left out, those after its last world with rows are in it."""
     chunks: list[tuple[int, int]] = []
-    first, total = 0, 0
-    for w, count in enumerate(counts.tolist()):
-        if total and total + count > limit:
-            chunks.append((first, w))
-            first, total = w, 0
-        if count == 0 and total == 0:
-            first = w + 1
-        total += count
-    if total:
-        chunks.append((first, len(counts)))
+    before = np.concatenate([[0], np.cumsum(counts)])  # (W + 1,) rows before world w
+    first, worlds = 0, len(counts)
+    while first < worlds:
+        first = int(np.searchsorted(before, before[first], side="right")) - 1  # rows from here
+        if first >= worlds:
+            break
+        end = int(np.searchsorted(before, before[first] + limit, side="right")) - 1
+        chunks.append((first, max(end, first + 1)))
+        first = max(end, first + 1)
     return chunks
 
 
@@ -175,11 +175,13 @@ def peaks_by_world(
     cost: np.ndarray = np.zeros((len(positions), len(directions)), dtype)  # as peaks_on_contour
     counts = np.bincount(owner // m, minlength=len(positions) // m)
     edges = np.concatenate([[0], np.cumsum(counts)])
+    multi = np.flatnonzero(counts[owner // m] > 1)  # the rows of worlds of two rows or more
+    multi_owner = owner[multi]  # sorted, as owner
     for first, end in world_chunks(
         np.where(counts == 1, 0, counts), BLOCK_VALUES // len(directions)
     ):
         lo, hi = first * m, end * m
-        k = np.flatnonzero((owner >= lo) & (owner < hi) & (counts[owner // m] > 1))
+        k = multi[np.searchsorted(multi_owner, lo) : np.searchsorted(multi_owner, hi)]
         cost[lo:hi] = peaks_on_contour(
             positions[lo:hi],
             directions,
@@ -255,7 +257,7 @@ def neighbour_costs(
 
 def batch_costs(batch: Batch, config: ContourPlannerConfig, proximity: Proximity) -> CostTerms:
     """Every live world's contour scored (Steps 3-4), as `contour.contour_costs` does."""
-    directions = unit_vectors(contour_angles(config.n_directions))
+    directions = contour_directions(config.n_directions)
     goal = goal_cost(
         batch.state.positions,
         directions,

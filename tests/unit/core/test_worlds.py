@@ -8,6 +8,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from troop.config.schema import Config, ObstacleCombine
 from troop.core.loop import run_steps
@@ -101,6 +103,29 @@ def test_world_chunks_hold_whole_worlds() -> None:
     assert chunks == [(1, 5), (5, 6), (6, 8)]  # worlds without rows go along
     assert world_chunks(np.array([0, 0]), limit=6) == []
     assert world_chunks(np.array([7, 2]), limit=6) == [(0, 1), (1, 2)]
+    assert world_chunks(np.array([7, 0, 0, 2]), limit=6) == [(0, 1), (3, 4)]
+
+
+def greedy_chunks(counts: list[int], limit: int) -> list[tuple[int, int]]:
+    """world_chunks world by world: a run closes when the next world's rows would overflow it."""
+    chunks: list[tuple[int, int]] = []
+    first, total = 0, 0
+    for w, count in enumerate(counts):
+        if total and total + count > limit:
+            chunks.append((first, w))
+            first, total = w, 0
+        if count == 0 and total == 0:
+            first = w + 1
+        total += count
+    if total:
+        chunks.append((first, len(counts)))
+    return chunks
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.integers(0, 9), max_size=40), st.integers(1, 12))
+def test_world_chunks_are_the_greedy_runs(counts: list[int], limit: int) -> None:
+    assert world_chunks(np.array(counts, dtype=np.intp), limit) == greedy_chunks(counts, limit)
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
