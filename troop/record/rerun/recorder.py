@@ -96,6 +96,7 @@ class RerunRecorder:
         self.previous: PendingStep | None = None  # the last step sent (for arrivals)
         self.trail_end: np.ndarray | None = None  # (t, 2) the trailed vehicles' last drawn pose
         self.layers: list[Layer] = []  # the optional parts (`optional_layers`), from start on
+        self.timed: tuple[np.ndarray, list[rr.TimeColumn]] | None = None  # the last `times`
 
     def start(self, header: RunHeader) -> None:
         """Open the file and/or the viewer (UserError if a viewer cannot be reached) and log the
@@ -193,11 +194,17 @@ class RerunRecorder:
         self.send_trails(steps, positions[:, self.trailed])
 
     def send(self, entity: str, steps: np.ndarray, columns: list[rr.ComponentColumn]) -> None:
-        times = [
-            rr.TimeColumn("step", sequence=steps),
-            rr.TimeColumn("sim_time", duration=steps * self.header.scenario.dt),
-        ]
-        self.stream.send_columns(entity, times, columns)
+        self.stream.send_columns(entity, self.times(steps), columns)
+
+    def times(self, steps: np.ndarray) -> list[rr.TimeColumn]:
+        """The timelines of `steps`, built once for the sends of a block that share them."""
+        if self.timed is None or not np.array_equal(self.timed[0], steps):
+            times = [
+                rr.TimeColumn("step", sequence=steps),
+                rr.TimeColumn("sim_time", duration=steps * self.header.scenario.dt),
+            ]
+            self.timed = (steps.copy(), times)
+        return self.timed[1]
 
     def send_vehicles(self, steps: np.ndarray, positions: np.ndarray, headings: np.ndarray) -> None:
         """positions (s, m, 2), headings (s, m) of every vehicle."""
