@@ -13,8 +13,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from troop.config.schema import ObstacleCombine
+from troop.core.geometry import squared_norms
 from troop.core.motion import ObstacleTrack
-from troop.core.peaks import peaks_on_contour
+from troop.core.peaks import EXPONENT_FLOOR
 
 
 @dataclass(frozen=True)
@@ -63,20 +64,29 @@ class World:
 
 
 def obstacle_map(points: np.ndarray, obstacles: Obstacles, combine: ObstacleCombine) -> np.ndarray:
-    """M_p at (..., D) points -> (...): eq. (12) for `sum`, the largest peak for `max`."""
+    """M_p at (..., D) points -> (...): eq. (12) c exp(-||x - x_s||^2 / v^2) summed over the
+    obstacles (`sum`), or the largest peak (`max`).
+
+    Bit for bit the values `peaks_on_contour` gives at radius 0 (a contour of one direction:
+    the point itself), whose exponent is then its offset ln c - ||d||^2 / v^2 exactly: exp of
+    those, floored as it floors them, added obstacle by obstacle in order as its sparse sum adds
+    them (or their largest taken).
+    """
     flat = points.reshape(-1, points.shape[-1])
-    n = len(obstacles)
-    owner = np.repeat(np.arange(len(flat)), n)
-    values = peaks_on_contour(
-        flat,
-        np.eye(1, flat.shape[1]),  # one direction at radius 0: the point itself
-        0.0,
-        owner,
-        np.tile(obstacles.centres, (len(flat), 1)),
-        np.tile(obstacles.widths, len(flat)),
-        np.tile(obstacles.weights, len(flat)),
-        combine,
-    )
+    if len(obstacles) == 0:
+        return np.zeros(points.shape[:-1])
+    d = flat[:, None, :] - obstacles.centres  # (P, n, D)
+    squared = squared_norms(d.reshape(-1, d.shape[-1])).reshape(d.shape[:-1])
+    z = np.log(obstacles.weights) - squared * (1.0 / obstacles.widths**2)  # (P, n)
+    if np.any(z < EXPONENT_FLOOR):
+        np.maximum(z, EXPONENT_FLOOR, out=z)
+    if combine is ObstacleCombine.max:
+        values = np.exp(z.max(axis=1))
+    else:
+        peaks = np.exp(z)
+        values = peaks[:, 0].copy()
+        for j in range(1, peaks.shape[1]):  # in order, as the sparse sum of peaks_on_contour
+            values += peaks[:, j]
     return values.reshape(points.shape[:-1])
 
 

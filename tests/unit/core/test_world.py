@@ -7,9 +7,12 @@ from collections.abc import Sequence
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.typing import ArrayLike
 
 from troop.config.schema import ObstacleCombine
+from troop.core.peaks import peaks_on_contour
 from troop.core.world import Obstacles, Workspace, World, core_distances, map_grid, obstacle_map
 
 
@@ -37,6 +40,36 @@ def reference_map(
 
 
 # --- obstacle_map --------------------------------------------------------------------------
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.integers(1, 40),
+    st.integers(1, 9),
+    st.sampled_from(list(ObstacleCombine)),
+    st.floats(0.1, 60.0),
+    st.integers(0, 2**32 - 1),
+)
+def test_the_map_is_the_peaks_on_a_contour_of_radius_0_bit_for_bit(
+    points: int, n: int, combine: ObstacleCombine, spread: float, seed: int
+) -> None:
+    """obstacle_map skips peaks_on_contour's matmul: the same bits as its general path (spread
+    60: points so far from narrow peaks that their exponents reach the floor)."""
+    rng = np.random.default_rng(seed)
+    at = rng.uniform(-spread, spread, (points, 2))
+    field = obstacles(rng.uniform(-5, 5, (n, 2)), rng.uniform(0.1, 5, n), rng.uniform(0.2, 3, n))
+    owner = np.repeat(np.arange(points), n)
+    expected = peaks_on_contour(
+        at,
+        np.eye(1, 2),
+        0.0,
+        owner,
+        np.tile(field.centres, (points, 1)),
+        np.tile(field.widths, points),
+        np.tile(field.weights, points),
+        combine,
+    )[:, 0]
+    assert obstacle_map(at, field, combine).tobytes() == expected.tobytes()
 
 
 @pytest.mark.parametrize("combine", list(ObstacleCombine))
