@@ -147,32 +147,21 @@ def obstacle_scene(stamp: Timestamp, header: RunHeader) -> SceneUpdate:
     return update
 
 
+POSE = wire.Message(  # a foxglove.Pose entry of PosesInFrame.poses (field 3)
+    3,
+    (
+        wire.Message(1, tuple(wire.Leaf(n, "double") for n in (1, 2, 3))),  # position x, y, z
+        wire.Message(2, tuple(wire.Leaf(n, "double") for n in (1, 2, 3, 4))),  # orientation
+    ),
+)
+
+
 def poses_in_frame(stamp: Timestamp, positions: np.ndarray, headings: np.ndarray) -> bytes:
     """foxglove.PosesInFrame of (m, 2) positions, encoded as one block (z = 0, yaw = heading)."""
     zeros = np.zeros(len(positions))
     half = 0.5 * headings
-    position = wire.submessages(
-        1,
-        np.hstack(
-            [
-                wire.doubles(1, positions[:, 0]),
-                wire.doubles(2, positions[:, 1]),
-                wire.doubles(3, zeros),
-            ]
-        ),
-    )
-    orientation = wire.submessages(
-        2,
-        np.hstack(
-            [
-                wire.doubles(1, zeros),
-                wire.doubles(2, zeros),
-                wire.doubles(3, np.sin(half)),
-                wire.doubles(4, np.cos(half)),
-            ]
-        ),
-    )
-    poses = wire.submessages(3, np.hstack([position, orientation]))
+    columns = (positions[:, 0], positions[:, 1], zeros, zeros, zeros, np.sin(half), np.cos(half))
+    poses = wire.layout(POSE).encode(*columns)
     return PosesInFrame(timestamp=stamp, frame_id=FRAME).SerializeToString() + poses.tobytes()
 
 
@@ -217,13 +206,14 @@ def sensing_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> b
     known = np.ones((m, n), dtype=bool) if known is None else known
     centres, widths = estimates(perception.obstacles, vehicles, known[vehicles])
     field = OBSTACLE_ESTIMATES_FIELDS
-    columns = [
-        wire.fixed32s(field["vehicle"], vehicles),
-        wire.packed_doubles(field["x"], centres[..., 0]),
-        wire.packed_doubles(field["y"], centres[..., 1]),
-        wire.packed_doubles(field["width"], widths),
-    ]
-    entries = wire.submessages(SENSING_MESSAGE_FIELDS["estimates"], np.hstack(columns))
+    entry = wire.Message(
+        SENSING_MESSAGE_FIELDS["estimates"],
+        (
+            wire.Leaf(field["vehicle"], "fixed32"),
+            *(wire.Leaf(field[name], "doubles", n) for name in ("x", "y", "width")),
+        ),
+    )
+    entries = wire.layout(entry).encode(vehicles, centres[..., 0], centres[..., 1], widths)
     header = Sensing(
         timestamp=stamp,
         step=step.step,
@@ -240,13 +230,18 @@ def cost_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> byte
     c = step.costs
     assert c is not None, "the final pose has no cost vectors"
     field = VEHICLE_COSTS_FIELDS
-    columns = [
-        *(wire.packed_floats(field[term], getattr(c, term)[vehicles]) for term in TERMS),
-        wire.fixed32s(field["chosen"], c.chosen[vehicles]),
-        wire.bools(field["arrived"], step.arrived[vehicles]),
-        wire.fixed32s(field["vehicle"], vehicles),
-    ]
-    entries = wire.submessages(COST_MESSAGE_FIELDS["vehicles"], np.hstack(columns))
+    entry = wire.Message(
+        COST_MESSAGE_FIELDS["vehicles"],
+        (
+            *(wire.Leaf(field[term], "floats", c.goal.shape[1]) for term in TERMS),
+            wire.Leaf(field["chosen"], "fixed32"),
+            wire.Leaf(field["arrived"], "bool"),
+            wire.Leaf(field["vehicle"], "fixed32"),
+        ),
+    )
+    columns = [getattr(c, term)[vehicles] for term in TERMS]
+    columns += [c.chosen[vehicles], step.arrived[vehicles], vehicles]
+    entries = wire.layout(entry).encode(*columns)
     header = CostVectors(timestamp=stamp, step=step.step).SerializeToString()
     return header + entries.tobytes()
 

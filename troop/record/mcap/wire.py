@@ -1,16 +1,30 @@
 """Protobuf wire format for batches of fixed-size submessages, built with numpy.
 
-A repeated submessage field (poses, vehicles) is encoded as one (m, L) byte array, column block by
-column block, instead of one library call per entry. Zero values are written explicitly, which is
-valid protobuf (readers merge them as usual) and keeps every entry the same size. Protobuf fields
-concatenate, so `header.SerializeToString() + rows.tobytes()` is the whole message.
+A repeated submessage field (poses, vehicles) is encoded as one (m, L) byte array: its entries
+share one layout, every field present (zero values written explicitly, which is valid protobuf:
+readers merge them as usual; it keeps every entry the same size). A `Layout` is built once per
+entry shape (`layout`, cached): a template row holding every key and length, and where each
+value goes; `Layout.encode` copies the template m times and writes each value column into its
+slot. Protobuf fields concatenate, so `header.SerializeToString() + rows.tobytes()` is the
+whole message.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import cache
+
 import numpy as np
 
 VARINT, FIXED64, LENGTH, FIXED32 = 0, 1, 2, 5
+LEAVES = {  # kind -> (wire type, little-endian value type); packed kinds are length-delimited
+    "double": (FIXED64, "<f8"),
+    "fixed32": (FIXED32, "<u4"),
+    "bool": (VARINT, "u1"),
+    "floats": (LENGTH, "<f4"),
+    "doubles": (LENGTH, "<f8"),
+}
+PACKED = ("floats", "doubles")
 
 
 def varint(value: int) -> bytes:
@@ -23,46 +37,71 @@ def varint(value: int) -> bytes:
             return bytes(out)
 
 
-def key(number: int, wire_type: int, rows: int) -> np.ndarray:
-    """(rows, k) the field key of `number` repeated on every row."""
-    return repeated(varint(number << 3 | wire_type), rows)
+def key(number: int, wire_type: int) -> bytes:
+    """A field's key."""
+    return varint(number << 3 | wire_type)
 
 
-def repeated(encoded: bytes, rows: int) -> np.ndarray:
-    """(rows, len(encoded)) the bytes on every row (np.repeat: a quarter of np.tile's cost)."""
-    return np.repeat(np.frombuffer(encoded, np.uint8)[None], rows, axis=0)
+@dataclass(frozen=True)
+class Leaf:
+    """A scalar field (double, fixed32, bool) or a packed repeated one of `count` values."""
+
+    number: int
+    kind: str  # a key of LEAVES
+    count: int = 1
 
 
-def doubles(number: int, values: np.ndarray) -> np.ndarray:
-    """(m,) float64 -> (m, 9): a double field on every row."""
-    raw = np.ascontiguousarray(values, dtype="<f8").view(np.uint8).reshape(-1, 8)
-    return np.hstack([key(number, FIXED64, len(raw)), raw])
+@dataclass(frozen=True)
+class Message:
+    """A submessage field of fixed-size fields, in order."""
+
+    number: int
+    fields: tuple[Leaf | Message, ...]
 
 
-def fixed32s(number: int, values: np.ndarray) -> np.ndarray:
-    """(m,) unsigned ints -> (m, 5): a fixed32 field on every row."""
-    raw = np.ascontiguousarray(values, dtype="<u4").view(np.uint8).reshape(-1, 4)
-    return np.hstack([key(number, FIXED32, len(raw)), raw])
+@dataclass(frozen=True)
+class Slot:
+    offset: int  # in the row
+    dtype: str
+    count: int  # values per row
 
 
-def bools(number: int, values: np.ndarray) -> np.ndarray:
-    """(m,) bool -> (m, 2): a bool field on every row."""
-    return np.hstack([key(number, VARINT, len(values)), values.astype(np.uint8)[:, None]])
+@dataclass(frozen=True)
+class Layout:
+    """One entry's bytes with its values zero, and the slot of every leaf in field order."""
+
+    template: np.ndarray  # (L,) uint8
+    slots: tuple[Slot, ...]
+
+    def encode(self, *values: np.ndarray) -> np.ndarray:
+        """Each leaf's values, (m,) or (m, count), in field order -> (m, L) encoded entries."""
+        rows = np.repeat(self.template[None], len(values[0]), axis=0)
+        for slot, value in zip(self.slots, values, strict=True):
+            raw = np.ascontiguousarray(value, dtype=slot.dtype).view(np.uint8)
+            width = np.dtype(slot.dtype).itemsize * slot.count
+            rows[:, slot.offset : slot.offset + width] = raw.reshape(len(rows), width)
+        return rows
 
 
-def packed_floats(number: int, values: np.ndarray) -> np.ndarray:
-    """(m, N) -> (m, k + 4N): a packed repeated float field on every row."""
-    raw = np.ascontiguousarray(values, dtype="<f4").view(np.uint8)
-    return submessages(number, raw.reshape(len(values), 4 * values.shape[1]))
+def encoded(field: Leaf | Message) -> tuple[bytes, list[Slot]]:
+    """A field's bytes with zero values, and its leaves' slots (offsets within them)."""
+    if isinstance(field, Message):
+        content, slots = b"", []
+        for inner in field.fields:
+            data, inner_slots = encoded(inner)
+            slots += [Slot(s.offset + len(content), s.dtype, s.count) for s in inner_slots]
+            content += data
+        head = key(field.number, LENGTH) + varint(len(content))
+        return head + content, [Slot(s.offset + len(head), s.dtype, s.count) for s in slots]
+    wire_type, dtype = LEAVES[field.kind]
+    size = np.dtype(dtype).itemsize * field.count
+    head = key(field.number, wire_type) + (varint(size) if field.kind in PACKED else b"")
+    return head + bytes(size), [Slot(len(head), dtype, field.count)]
 
 
-def packed_doubles(number: int, values: np.ndarray) -> np.ndarray:
-    """(m, N) -> (m, k + 8N): a packed repeated double field on every row."""
-    raw = np.ascontiguousarray(values, dtype="<f8").view(np.uint8)
-    return submessages(number, raw.reshape(len(values), 8 * values.shape[1]))
-
-
-def submessages(number: int, rows: np.ndarray) -> np.ndarray:
-    """(m, L) encoded rows -> (m, k + L): each row as a length-delimited field `number`."""
-    length = repeated(varint(rows.shape[1]), len(rows))
-    return np.hstack([key(number, LENGTH, len(rows)), length, rows])
+@cache
+def layout(entry: Message) -> Layout:
+    """The layout of the repeated submessage field `entry` (built once per shape)."""
+    data, slots = encoded(entry)
+    template = np.frombuffer(data, np.uint8)
+    return Layout(template, tuple(slots))
