@@ -139,21 +139,26 @@ def run_row(folder: Path, swept: dict[str, Any]) -> dict[str, Any]:
     """One run's metrics (fresh or recomputed), or its failure; swept values from its config,
     lists (the discovery steps) as JSON text."""
     row: dict[str, Any] = {"run": str(folder)}
-    config = read_yaml(folder / ".hydra" / "config.yaml")
-    config = config if isinstance(config, dict) else {}
+    hydra_config = read_yaml(folder / ".hydra" / "config.yaml")
+    hydra_config = hydra_config if isinstance(hydra_config, dict) else {}
     failure = read_failure(folder)
     if failure is not None:
-        return {**row, **composed(config, swept), "status": "failed", "reason": failure}
-    if unlogged(folder, config):
+        return {**row, **composed(hydra_config, swept), "status": "failed", "reason": failure}
+    if unlogged(folder, hydra_config):
         reason = "record.mcap=false: the run wrote no log to summarise"
-        return {**row, **composed(config, swept), "status": UNLOGGED, "reason": reason}
+        return {**row, **composed(hydra_config, swept), "status": UNLOGGED, "reason": reason}
     try:
         verified, summary = verified_metrics(folder)
     except LogError as error:  # failed; incomplete if it stopped before its first step
-        return {**row, **composed(config, swept), "status": error.status, "reason": str(error)}
+        return {
+            **row,
+            **composed(hydra_config, swept),
+            "status": error.status,
+            "reason": str(error),
+        }
     except Exception as error:  # a log this version cannot summarise: its row, not a crash
         reason = f"{folder}: cannot be summarised ({type(error).__name__}: {error})"
-        return {**row, **composed(config, swept), "status": "failed", "reason": reason}
+        return {**row, **composed(hydra_config, swept), "status": "failed", "reason": reason}
     config = summary.pop("config")
     summary.pop("inputs", None)
     summary = {k: json.dumps(v) if isinstance(v, list) else v for k, v in summary.items()}

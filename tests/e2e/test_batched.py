@@ -66,6 +66,32 @@ def test_batched_jobs_are_the_runs_alone(cli: Cli, grid: tuple[str, ...]) -> Non
     )
 
 
+@pytest.mark.parametrize(
+    "why",
+    [
+        "+hydra.callbacks.watch._target_=hydra.experimental.callbacks.LogJobReturnCallback",
+        "scenario.name=tg_${seed}",  # an interpolation: each job's config composed
+    ],
+)
+def test_jobs_the_template_cannot_start_are_composed_and_still_the_runs_alone(
+    cli: Cli, why: str
+) -> None:
+    """A callback that watches jobs, or an interpolation in the task's config: every job's
+    config is derived by Hydra's objects (troop.app.batched.start_composed), the same files."""
+    grid = ("scenario=two_groups", "seed=0,1", "scenario.max_steps=40", "record.rrd=false", why)
+    basic = cli.sweep(*grid, sweep_dir=Path("basic"))
+    batched = cli.sweep(*grid, BATCHED, sweep_dir=Path("batched"))
+    assert basic.returncode == 0 and batched.returncode == 0, basic.stderr + batched.stderr
+    alone, together = jobs(cli.cwd / "basic"), jobs(cli.cwd / "batched")
+    assert len(alone) == 2 and [j.name for j in alone] == [j.name for j in together]
+    for a, b in zip(alone, together, strict=True):
+        for name in SAME:
+            assert (a / name).read_bytes() == (b / name).read_bytes(), (a.name, name)
+        assert hydra_section(a) == hydra_section(b), a.name
+    if why.startswith("+hydra.callbacks"):
+        assert "Succeeded with return value: None" in (together[0] / "run.log").read_text()
+
+
 def test_batched_jobs_without_a_log_are_the_runs_alone(cli: Cli) -> None:
     """record=none: the worlds are tallied over the batch (no per-world records): the same
     outcome lines, steps and .hydra/ as each run alone."""

@@ -375,9 +375,8 @@ def end_job(setup: Launch, begun: Begun, outcome: str) -> JobReturn:
     previous = HydraConfig.instance().cfg
     HydraConfig.instance().cfg = ret.hydra_cfg  # type: ignore[assignment]  # begin_job's
     name = job_name(config.hydra.job.override_dirname)
-    ended(
-        setup, ret, config.hydra.job_logging, Path(config.hydra.runtime.output_dir), name, outcome
-    )
+    job_logging = partial(configure_log, config.hydra.job_logging)
+    ended(setup, ret, job_logging, Path(config.hydra.runtime.output_dir), name, outcome)
     setup.context.callbacks.on_job_end(config=config, job_return=ret)
     HydraConfig.instance().cfg = previous
     configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)

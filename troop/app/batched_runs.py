@@ -28,9 +28,10 @@ from troop.app.session import (
     Prepared,
     built,
     finish_run,
+    judged,
     opened,
     prepare,
-    reseeded_resolved,
+    reseeded,
     run_prepared,
 )
 from troop.app.signals import interrupts_held
@@ -103,6 +104,7 @@ class BatchJob:
         except Exception as error:
             self.fail(error)
             return
+        assert self.prepared is not None  # its run finished
         self.end(describe_line(tally, judged(self.prepared)))
 
 
@@ -118,15 +120,10 @@ def begin(job: BatchJob, like: Prepared | None = None) -> None:
         return
     job.started = time.perf_counter()
     try:
-        checked = None if like is None else reseeded_resolved(like, job.resolved)
+        checked = None if like is None else reseeded(like, job.resolved)
         job.prepared = prepare(job.composed()) if checked is None else built(*checked)
     except Exception as error:
         job.fail(error)
-
-
-def judged(prepared: Prepared | None) -> bool:
-    """Whether the job's run is judged (its scenario has a goal tolerance)."""
-    return prepared is not None and prepared.scenario.goal_tolerance is not None
 
 
 def run_alone(job: BatchJob, prepared: Prepared) -> None:

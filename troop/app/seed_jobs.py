@@ -93,8 +93,8 @@ class JobLogging:
 
 
 def assigned(node: DictConfig, values: dict[str, Any]) -> bool:
-    """Set `node`'s values to `values`' where they differ -> False (nothing set) when their
-    keys differ anywhere."""
+    """Set `node`'s values to `values`' where they differ -> False when their keys differ
+    anywhere (the node may then be partly set: make a new one)."""
     if set(node.keys()) != set(values) or not all(
         isinstance(node[key], DictConfig) == isinstance(value, dict)
         for key, value in values.items()

@@ -21,7 +21,6 @@ from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig
-from omegaconf.errors import OmegaConfBaseException
 
 from pipelines.integrity import digest_entries
 from troop.app.budget import check_memory
@@ -71,25 +70,18 @@ class Prepared:
 kept: Prepared | None = None  # prepared before Hydra made the run folder (troop.app.preflight)
 
 
-def prepare(cfg: DictConfig, keep: bool = False, like: Prepared | None = None) -> Prepared:
+def prepare(cfg: DictConfig, keep: bool = False) -> Prepared:
     """Check `cfg` and build what it runs; raises UserError before any large allocation or write.
 
     keep=True holds the result for the `run` of the same config that follows (a single run is
-    checked before Hydra writes its folder, then run without building it twice). `like`, the
-    Prepared of a config of the same sweep, lends its checked Config when `cfg` differs from
-    it only in its seed (`reseeded`).
+    checked before Hydra writes its folder, then run without building it twice).
     """
     global kept
     held, kept = kept, None
     if held is not None and not keep and held.resolved == resolved_config(cfg):
         return held
-    checked = None if like is None else reseeded(like, cfg)
-    if checked is None:
-        config = load_config(cfg)  # first: it names a key left without a value
-        resolved = resolved_config(cfg)
-    else:
-        config, resolved = checked
-    prepared = built(config, resolved)
+    config = load_config(cfg)  # first: it names a key left without a value
+    prepared = built(config, resolved_config(cfg))
     kept = prepared if keep else None
     return prepared
 
@@ -104,27 +96,21 @@ def built(config: Config, resolved: dict[str, Any]) -> Prepared:
     return Prepared(config, scenario, planner, resolved)
 
 
-def reseeded(like: Prepared, cfg: DictConfig) -> tuple[Config, dict[str, Any]] | None:
-    """`like`'s Config with `cfg`'s seed, and `cfg` resolved, when `cfg` differs from `like`'s
-    config in its seed alone (else None): what `load_config` makes of it, checked the same."""
-    try:
-        resolved = resolved_config(cfg)
-    except OmegaConfBaseException:  # load_config says what is wrong
-        return None
-    return reseeded_resolved(like, resolved)
-
-
-def reseeded_resolved(
-    like: Prepared, resolved: dict[str, Any]
-) -> tuple[Config, dict[str, Any]] | None:
-    """`like`'s Config with the seed of `resolved` (a resolved config), when the two differ in
-    their seed alone (else None)."""
+def reseeded(like: Prepared, resolved: dict[str, Any]) -> tuple[Config, dict[str, Any]] | None:
+    """`like`'s Config with the seed of `resolved` (a resolved config), checked as
+    `load_config` checks it, when the two differ in their seed alone (else None): a sweep's
+    jobs that differ only in their seed share the first one's checked Config."""
     seed = resolved.get("seed")
     if type(seed) is not int or resolved != {**like.resolved, "seed": seed}:
         return None
     config = dataclasses.replace(like.config, seed=seed)
     validate(config)
     return config, resolved
+
+
+def judged(prepared: Prepared) -> bool:
+    """Whether its run is judged: its scenario has a goal tolerance."""
+    return prepared.scenario.goal_tolerance is not None
 
 
 @dataclass(frozen=True)
@@ -175,8 +161,7 @@ def finish_run(current: OpenRun, outcome: RunOutcome) -> RunTally:
     record = current.prepared.config.record
     write_timing(out_dir / TIMING_FILE, tally)
     if not quiet:
-        judged = current.prepared.scenario.goal_tolerance is not None
-        log.info(describe(tally, outcome, judged=judged))
+        log.info(describe(tally, outcome, judged=judged(current.prepared)))
     if record.mcap and record.metrics:
         from pipelines.metrics import metrics  # pandas loads only when there is a log to read
 

@@ -10,7 +10,7 @@ import yaml
 from hydra.errors import OverrideParseException, SearchPathException
 
 from troop.app import session
-from troop.app.configs import composed, load_config
+from troop.app.configs import composed, load_config, resolved_config
 from troop.app.preflight import check_arguments, check_folder, one_line
 from troop.config.rules import SEED_LIMIT, at_least, at_most, point
 from troop.errors import ConfigError, UserError
@@ -27,13 +27,15 @@ def test_a_run_checked_before_hydra_is_not_built_twice() -> None:
 
 def test_a_batch_job_takes_its_first_jobs_config_when_only_the_seed_differs() -> None:
     first = session.prepare(composed("scenario.max_steps=5"))
-    job = session.prepare(composed("scenario.max_steps=5", "seed=7"), like=first)
-    assert job.config == load_config(composed("scenario.max_steps=5", "seed=7"))
-    assert job.config.scenario is first.config.scenario  # shared, not built again
-    other = session.prepare(composed("scenario.max_steps=6", "seed=7"), like=first)
-    assert other.config.scenario.max_steps == 6  # another config: built anew
+    same = resolved_config(composed("scenario.max_steps=5", "seed=7"))
+    checked = session.reseeded(first, same)
+    assert checked is not None and checked[1] is same
+    assert checked[0] == load_config(composed("scenario.max_steps=5", "seed=7"))
+    assert checked[0].scenario is first.config.scenario  # shared, not built again
+    other = resolved_config(composed("scenario.max_steps=6", "seed=7"))
+    assert session.reseeded(first, other) is None  # another config: built anew
     with pytest.raises(ConfigError, match=r"^seed"):
-        session.prepare(composed("scenario.max_steps=5", "seed=-1"), like=first)
+        session.reseeded(first, resolved_config(composed("scenario.max_steps=5", "seed=-1")))
 
 
 def test_the_run_folder_must_be_a_folder_one_can_write(tmp_path: Path) -> None:
