@@ -135,29 +135,38 @@ class JobKeys:
     seed: Any  # the seed override's value
     task: list[str]  # hydra.overrides.task
     override_dirname: str  # hydra.job.override_dirname
+    number: int  # hydra.job.id and num
+
+    def hydra(self) -> dict[str, Any]:
+        """The job's keys in Hydra's section, by dotted path (its output_dir aside)."""
+        return {
+            "hydra.overrides.task": self.task,
+            "hydra.job.override_dirname": self.override_dirname,
+            "hydra.job.id": str(self.number),  # JobConf.id is a str
+            "hydra.job.num": self.number,
+        }
 
 
-def job_keys(base: DictConfig, overrides: Sequence[str]) -> JobKeys:
-    """The per-job keys of the job of `overrides` (`base`: a composed config of its group)."""
+def job_keys(base: DictConfig, overrides: Sequence[str], number: int) -> JobKeys:
+    """The per-job keys of the job of `overrides`, job number `number` (`base`: a composed
+    config of its group)."""
     app = [o for o in parsed_overrides(tuple(overrides)) if not o.is_hydra_override()]
     seed = next(o for o in app if o.key_or_group == SEED)
     dirname = base.hydra.job.config.override_dirname
     lines = sorted(str(o.input_line) for o in app if o.key_or_group not in dirname.exclude_keys)
     joined = dirname.item_sep.join(lines).replace("=", dirname.kv_sep)
-    return JobKeys(seed.value(), [str(o.input_line) for o in app], joined)
+    return JobKeys(seed.value(), [str(o.input_line) for o in app], joined, number)
 
 
 def job_config(base: DictConfig, overrides: Sequence[str], index: int) -> DictConfig:
     """`base` (the composed config of a job of the same group) as Hydra composes it for a job
     with these overrides: its seed, its task overrides, its override_dirname; id and num."""
     config = copy.deepcopy(base)
-    keys = job_keys(base, overrides)
+    keys = job_keys(base, overrides, index)
     OmegaConf.update(config, SEED, keys.seed, merge=True)
     with open_dict(config):
-        config.hydra.overrides.task = keys.task
-        config.hydra.job.override_dirname = keys.override_dirname
-        config.hydra.job.id = index
-        config.hydra.job.num = index
+        for key, value in keys.hydra().items():
+            OmegaConf.update(config, key, value, merge=False)
     return config
 
 
@@ -197,13 +206,10 @@ def run_chunk(
 
     loader = setup.context.config_loader
     assert isinstance(loader, SeedGroups)  # the launcher's setup put it there
-    template = seed_template(setup, loader, overrides)
-    if template is not None:
-        starts = [
-            partial(start_seed_job, setup, template, o, n)
-            for o, n in zip(overrides, numbers, strict=True)
-        ]
-        return run_group(setup, starts)
+    found = seed_template(setup, loader, overrides, numbers)
+    if found is not None:
+        template, keys = found
+        return run_group(setup, [partial(start_seed_job, setup, template, k) for k in keys])
     configs = [loader.job(setup.config, o, n) for o, n in zip(overrides, numbers, strict=True)]
     if not batchable_jobs(configs):
         return [run_alone(setup, config) for config in configs]

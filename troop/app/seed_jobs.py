@@ -31,6 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from troop.app.batched import (
     SEED,
+    JobKeys,
     Launch,
     SeedGroups,
     Started,
@@ -44,6 +45,8 @@ from troop.app.batched import (
     task_config,
 )
 from troop.app.configs import resolved_config
+
+OUTPUT_DIR = "hydra.runtime.output_dir"  # set once a job's folder is resolved
 
 
 @dataclass(frozen=True)
@@ -59,13 +62,18 @@ class SeedTemplate:
 
 
 def seed_template(
-    setup: Launch, loader: SeedGroups, overrides: Sequence[Sequence[str]]
-) -> SeedTemplate | None:
-    """The template of a batch of one seed group's jobs, or None when it would not be exact."""
+    setup: Launch,
+    loader: SeedGroups,
+    overrides: Sequence[Sequence[str]],
+    numbers: Sequence[int],
+) -> tuple[SeedTemplate, list[JobKeys]] | None:
+    """The template of a batch of one seed group's jobs (their overrides and job numbers) and
+    each job's keys, or None when the template would not be exact."""
     if len(overrides) < 2 or group_key(overrides[0]) is None or watched(setup.context.callbacks):
         return None
     base = loader.base(setup.config, overrides[0])
-    if not side_by_side(base) or any(type(job_keys(base, o).seed) is not int for o in overrides):
+    keys = [job_keys(base, o, n) for o, n in zip(overrides, numbers, strict=True)]
+    if not side_by_side(base) or any(type(k.seed) is not int for k in keys):
         return None
     task_cfg = task_config(base)
     task = cast(dict[str, Any], OmegaConf.to_container(task_cfg, enum_to_str=True))
@@ -75,7 +83,8 @@ def seed_template(
     OmegaConf.set_readonly(scratch, False)
     OmegaConf.set_struct(scratch, False)
     hydra: dict[str, Any] = {"hydra": OmegaConf.to_container(base.hydra, enum_to_str=True)}
-    return SeedTemplate(base, scratch, task, hydra, resolved_config(task_cfg), JobLogging())
+    logging = JobLogging()
+    return SeedTemplate(base, scratch, task, hydra, resolved_config(task_cfg), logging), keys
 
 
 class JobLogging:
@@ -127,30 +136,17 @@ def interpolated(node: Any) -> bool:
     return isinstance(node, str) and "${" in node
 
 
-def start_seed_job(
-    setup: Launch, template: SeedTemplate, overrides: Sequence[str], number: int
-) -> Started:
-    """Hydra's run_job up to the task for the job of `overrides` (job number `number`): its
-    folder, its logging (run.log) and .hydra/, from the template."""
-    keys = job_keys(template.base, overrides)
-    out_dir, logging = resolve_job(
-        template.scratch, keys.seed, keys.task, keys.override_dirname, number
-    )
+def start_seed_job(setup: Launch, template: SeedTemplate, keys: JobKeys) -> Started:
+    """Hydra's run_job up to the task for the job of `keys`: its folder, its logging (run.log)
+    and .hydra/, from the template."""
+    out_dir, logging = resolve_job(template.scratch, keys)
     out_dir.mkdir(parents=True, exist_ok=True)
     template.logging.configure(logging, setup.config.hydra.verbose)
     subdir = template.base.hydra.output_subdir
     if subdir is not None:
         folder = out_dir / str(subdir)
         dump_yaml({**template.task, SEED: keys.seed}, "config.yaml", folder)
-        job = {"override_dirname": keys.override_dirname, "id": str(number), "num": number}
-        hydra = patched(
-            template.hydra,
-            {
-                ("hydra", "overrides", "task"): keys.task,
-                **{("hydra", "job", key): value for key, value in job.items()},
-                ("hydra", "runtime", "output_dir"): str(out_dir),
-            },
-        )
+        hydra = patched(template.hydra, {**keys.hydra(), OUTPUT_DIR: str(out_dir)})
         dump_yaml(hydra, "hydra.yaml", folder)
         dump_yaml(keys.task, "overrides.yaml", folder)
     ret = started_return(keys.task, None, None)
@@ -166,16 +162,13 @@ def start_seed_job(
     )
 
 
-def resolve_job(
-    scratch: DictConfig, seed: int, task: list[str], override_dirname: str, number: int
-) -> tuple[Path, dict[str, Any] | None]:
+def resolve_job(scratch: DictConfig, keys: JobKeys) -> tuple[Path, dict[str, Any] | None]:
     """The job's folder (absolute) and its resolved job logging, from `scratch` with the
     job's keys set (and HydraConfig on it, for `${hydra:...}` in either)."""
-    scratch[SEED] = seed
+    scratch[SEED] = keys.seed
+    for key, value in keys.hydra().items():
+        OmegaConf.update(scratch, key, value, merge=False)
     hydra = scratch.hydra
-    hydra.overrides.task = task
-    hydra.job.override_dirname = override_dirname
-    hydra.job.id = hydra.job.num = number
     instance = HydraConfig.instance()
     previous, instance.cfg = instance.cfg, scratch  # type: ignore[assignment]  # as set_config's
     try:
@@ -189,15 +182,16 @@ def resolve_job(
     return Path(out_dir), logging
 
 
-def patched(container: dict[str, Any], changes: dict[tuple[str, ...], Any]) -> dict[str, Any]:
-    """`container` with a value set at each path of `changes`; the dicts along those paths
-    copied, the rest shared."""
+def patched(container: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """`container` with a value set at each dotted path of `changes`; the dicts along those
+    paths copied, the rest shared."""
     out = dict(container)
     for path, value in changes.items():
+        *parents, last = path.split(".")
         node = out
-        for key in path[:-1]:
+        for key in parents:
             node[key] = node = dict(node[key])
-        node[path[-1]] = value
+        node[last] = value
     return out
 
 

@@ -24,7 +24,7 @@ from troop.core.worlds import simulate_worlds
 def test_patched_copies_the_dicts_along_its_paths_and_shares_the_rest() -> None:
     shared = {"x": [1, 2]}
     base: dict[str, Any] = {"hydra": {"job": {"id": "0", "num": 0}, "other": shared}, "seed": 1}
-    out = patched(base, {("hydra", "job", "id"): "7", ("hydra", "job", "num"): 7, ("seed",): 5})
+    out = patched(base, {"hydra.job.id": "7", "hydra.job.num": 7, "seed": 5})
     assert out == {"hydra": {"job": {"id": "7", "num": 7}, "other": shared}, "seed": 5}
     assert base == {"hydra": {"job": {"id": "0", "num": 0}, "other": shared}, "seed": 1}
     assert out["hydra"]["other"] is shared and out["hydra"] is not base["hydra"]
