@@ -7,6 +7,7 @@ vehicle.
 from __future__ import annotations
 
 import json
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -147,12 +148,14 @@ def obstacle_scene(stamp: Timestamp, header: RunHeader) -> SceneUpdate:
     return update
 
 
-POSE = wire.Message(  # a foxglove.Pose entry of PosesInFrame.poses (field 3)
-    3,
-    (
-        wire.Message(1, tuple(wire.Leaf(n, "double") for n in (1, 2, 3))),  # position x, y, z
-        wire.Message(2, tuple(wire.Leaf(n, "double") for n in (1, 2, 3, 4))),  # orientation
-    ),
+POSE_LAYOUT = wire.layout(  # a foxglove.Pose entry of PosesInFrame.poses (field 3)
+    wire.Message(
+        3,
+        (
+            wire.Message(1, tuple(wire.Leaf(n, "double") for n in (1, 2, 3))),  # x, y, z
+            wire.Message(2, tuple(wire.Leaf(n, "double") for n in (1, 2, 3, 4))),  # orientation
+        ),
+    )
 )
 
 
@@ -161,7 +164,7 @@ def poses_in_frame(stamp: Timestamp, positions: np.ndarray, headings: np.ndarray
     zeros = np.zeros(len(positions))
     half = 0.5 * headings
     columns = (positions[:, 0], positions[:, 1], zeros, zeros, zeros, np.sin(half), np.cos(half))
-    poses = wire.layout(POSE).encode(*columns)
+    poses = POSE_LAYOUT.encode(*columns)
     return PosesInFrame(timestamp=stamp, frame_id=FRAME).SerializeToString() + poses.tobytes()
 
 
@@ -195,6 +198,21 @@ def estimates(
     return np.where(known[..., None], centres, np.nan), np.where(known, widths, np.nan)
 
 
+@cache
+def estimates_layout(n: int) -> wire.Layout:
+    """A cost vehicle's entry of troop.Sensing.estimates over n obstacles."""
+    field = OBSTACLE_ESTIMATES_FIELDS
+    return wire.layout(
+        wire.Message(
+            SENSING_MESSAGE_FIELDS["estimates"],
+            (
+                wire.Leaf(field["vehicle"], "fixed32"),
+                *(wire.Leaf(field[name], "doubles", n) for name in ("x", "y", "width")),
+            ),
+        )
+    )
+
+
 def sensing_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> bytes:
     """troop.Sensing of pose k: M_l (eq. 13) and the known obstacles of every vehicle, packed
     bits, and for the cost vehicles `vehicles` the estimates they plan with, as one block."""
@@ -205,15 +223,7 @@ def sensing_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> b
     known = perception.obstacles.known
     known = np.ones((m, n), dtype=bool) if known is None else known
     centres, widths = estimates(perception.obstacles, vehicles, known[vehicles])
-    field = OBSTACLE_ESTIMATES_FIELDS
-    entry = wire.Message(
-        SENSING_MESSAGE_FIELDS["estimates"],
-        (
-            wire.Leaf(field["vehicle"], "fixed32"),
-            *(wire.Leaf(field[name], "doubles", n) for name in ("x", "y", "width")),
-        ),
-    )
-    entries = wire.layout(entry).encode(vehicles, centres[..., 0], centres[..., 1], widths)
+    entries = estimates_layout(n).encode(vehicles, centres[..., 0], centres[..., 1], widths)
     header = Sensing(
         timestamp=stamp,
         step=step.step,
@@ -225,23 +235,30 @@ def sensing_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> b
     return header + entries.tobytes()
 
 
+@cache
+def costs_layout(width: int) -> wire.Layout:
+    """A vehicle's entry of troop.CostVectors.vehicles, terms of `width` values."""
+    field = VEHICLE_COSTS_FIELDS
+    return wire.layout(
+        wire.Message(
+            COST_MESSAGE_FIELDS["vehicles"],
+            (
+                *(wire.Leaf(field[term], "floats", width) for term in TERMS),
+                wire.Leaf(field["chosen"], "fixed32"),
+                wire.Leaf(field["arrived"], "bool"),
+                wire.Leaf(field["vehicle"], "fixed32"),
+            ),
+        )
+    )
+
+
 def cost_bytes(stamp: Timestamp, step: StepRecord, vehicles: np.ndarray) -> bytes:
     """troop.CostVectors of step k for `vehicles` (indices), their entries encoded as one block."""
     c = step.costs
     assert c is not None, "the final pose has no cost vectors"
-    field = VEHICLE_COSTS_FIELDS
-    entry = wire.Message(
-        COST_MESSAGE_FIELDS["vehicles"],
-        (
-            *(wire.Leaf(field[term], "floats", c.goal.shape[1]) for term in TERMS),
-            wire.Leaf(field["chosen"], "fixed32"),
-            wire.Leaf(field["arrived"], "bool"),
-            wire.Leaf(field["vehicle"], "fixed32"),
-        ),
-    )
     columns = [getattr(c, term)[vehicles] for term in TERMS]
     columns += [c.chosen[vehicles], step.arrived[vehicles], vehicles]
-    entries = wire.layout(entry).encode(*columns)
+    entries = costs_layout(c.goal.shape[1]).encode(*columns)
     header = CostVectors(timestamp=stamp, step=step.step).SerializeToString()
     return header + entries.tobytes()
 

@@ -2,17 +2,16 @@
 
 A repeated submessage field (poses, vehicles) is encoded as one (m, L) byte array: its entries
 share one layout, every field present (zero values written explicitly, which is valid protobuf:
-readers merge them as usual; it keeps every entry the same size). A `Layout` is built once per
-entry shape (`layout`, cached): a template row holding every key and length, and where each
-value goes; `Layout.encode` copies the template m times and writes each value column into its
-slot. Protobuf fields concatenate, so `header.SerializeToString() + rows.tobytes()` is the
-whole message.
+readers merge them as usual; it keeps every entry the same size). A `Layout` (`layout`, built
+once per entry shape by the messages that use it) is a template row holding every key and
+length, and where each value goes; `Layout.encode` copies the template m times and writes each
+value column into its slot. Protobuf fields concatenate, so
+`header.SerializeToString() + rows.tobytes()` is the whole message.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
 
 import numpy as np
 
@@ -99,9 +98,8 @@ def encoded(field: Leaf | Message) -> tuple[bytes, list[Slot]]:
     return head + bytes(size), [Slot(len(head), dtype, field.count)]
 
 
-@cache
 def layout(entry: Message) -> Layout:
-    """The layout of the repeated submessage field `entry` (built once per shape)."""
+    """The layout of the repeated submessage field `entry`."""
     data, slots = encoded(entry)
     template = np.frombuffer(data, np.uint8)
     return Layout(template, tuple(slots))
