@@ -11,6 +11,7 @@ seed: 0  # one seed drives every random stream (obstacles, speeds, perturbation,
 
 scenario:  # the values every scenario starts from; each scenario file lists what it changes
   name: custom
+  dimensions: 2                # 2: the plane; 3: aerial troops (points [x, y, z], troop.core.space)
   workspace: null              # {lower: [x, y], upper: [x, y]}; null only with a generated layout
   starts: []                   # [[x, y], ...] one per vehicle
   goals: []                    # [[x, y], ...] one per goal

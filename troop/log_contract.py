@@ -84,6 +84,10 @@ OBSTACLE_ESTIMATES_FIELDS = {  # vehicle: fixed32; x, y, width: repeated double,
 # --- metadata records (one JSON text per key) -------------------------------------------------
 WORLD = "troop.world"  # everything needed to recompute every logged cost from the file alone
 CONFIG = "troop.config"  # the resolved config without Hydra's section, one key per entry
+WORLD_DIMENSIONS = "dimensions"  # troop.world key, only in 3-D: 3 (points [x, y, z], poses
+# with z and a full quaternion turning +x onto the heading, `contour_directions` for the contour)
+WORLD_MAP_HEIGHT = "obstacle_map_height"  # troop.world key, only in 3-D: the z of the
+# /world/obstacle_map slice (the middle of the workspace's z range)
 WORLD_MOTION = "obstacle_motion"  # troop.world key, only when obstacles move: MOTION_FIELDS
 MOTION_FIELDS = ("kind", "speed_range", "prediction")  # constant_velocity or random_walk, ...
 WORLD_SENSING = "sensing"  # troop.world key, only when sensing is not full: SENSING_FIELDS

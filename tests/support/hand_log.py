@@ -20,9 +20,9 @@ from troop.config.schema import (
 )
 from troop.core.motion import ObstacleTrack
 from troop.core.planners.base import Contour, CostTerms
-from troop.core.planners.contour import contour_angles
 from troop.core.scenario import Scenario
 from troop.core.sensing import Perception, RangeSensing
+from troop.core.space import contour_angles
 from troop.core.state import StepRecord, TroopState
 from troop.core.world import Obstacles, Workspace, World, map_grid, obstacle_map
 from troop.log_contract import LOG_FILE

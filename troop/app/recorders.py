@@ -13,7 +13,7 @@ from troop.config.schema import Config, CostsConfig, CostSelection, RecordConfig
 from troop.core.escape import escape_metadata
 from troop.core.planners.base import Planner
 from troop.core.scenario import Scenario
-from troop.core.world import Obstacles, map_grid
+from troop.core.world import Obstacles, map_grid, map_height
 from troop.errors import UserError
 from troop.log_contract import LOG_FILE, RECORDING_FILE
 from troop.record.mcap.recorder import McapRecorder
@@ -43,7 +43,9 @@ def make_header(
         scenario=scenario,
         contour=planner.contour,
         planner_metadata=planner.log_metadata() | escape_metadata(config.planner.escape),
-        obstacle_map=ObstacleMap(field_of(scenario.world.obstacles), workspace.lower, size),
+        obstacle_map=ObstacleMap(
+            field_of(scenario.world.obstacles), workspace.lower[:2], size, map_height(workspace)
+        ),
         config=resolved,
         cost_vehicles=cost_vehicles(config.record.costs, scenario.n_vehicles),
         recording_id=rid,

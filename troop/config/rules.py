@@ -141,12 +141,22 @@ def width_range(values: Sequence[float], key: str) -> None:
 
 
 def point(values: Sequence[float], key: str) -> None:
-    """[x, y], two finite numbers with |x|, |y| <= LIMIT."""
+    """[x, y] or [x, y, z]: finite numbers with |x|, |y|, |z| <= LIMIT (which of the two the
+    scenario's `dimensions` says: `ScenarioConfig.check`)."""
     numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-    if len(values) != 2 or not numbers or not all(finite(v) and abs(v) <= LIMIT for v in values):
+    inside = numbers and all(finite(v) and abs(v) <= LIMIT for v in values)
+    if len(values) not in (2, 3) or not inside:
         raise ConfigError(
-            key, f"a point [x, y] of two finite numbers within +-{LIMIT:g}", list(values)
+            key, f"a point [x, y] or [x, y, z] of finite numbers within +-{LIMIT:g}", list(values)
         )
+
+
+def one_of(*allowed: Any) -> Rule:
+    def rule(value: Any, key: str) -> None:
+        if value not in allowed:
+            raise ConfigError(key, "one of " + ", ".join(map(str, allowed)), value)
+
+    return rule
 
 
 SAFE_NAME = re.compile(r"[A-Za-z0-9_.-]+")

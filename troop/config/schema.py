@@ -21,6 +21,7 @@ from troop.config.rules import (
     each,
     gaussian_width,
     nonnegative,
+    one_of,
     optional,
     ordered_range,
     point,
@@ -254,6 +255,8 @@ class LayoutConfig:
 @dataclass
 class ScenarioConfig:
     name: str = field(metadata=rules(safe_name))  # names the run's folder: outputs/runs/NAME/
+    dimensions: int = field(metadata=rules(one_of(2, 3)))  # D: the plane, or 3 (aerial troops:
+    # points [x, y, z], the contour on a sphere, obstacles balls; troop.core.space)
     workspace: BoxConfig | None  # null only with a generated layout (sized to fit)
     # Points are list[list[Any]]: OmegaConf 2.3 refuses whole numbers when merging into
     # list[list[float]]; the rules check that each point is two numbers.
@@ -302,6 +305,7 @@ class ScenarioConfig:
                 f"max_steps * dt <= {LOG_SECONDS:g} s (dt={self.dt}: the log's clock)",
                 self.max_steps,
             )
+        self.check_dimensions(key)
         if self.layout.n_vehicles > 0:
             if self.starts or self.goals or self.vehicle_goal:
                 raise ConfigError(
@@ -326,6 +330,29 @@ class ScenarioConfig:
             if not 0 <= goal < len(self.goals):
                 raise ConfigError(
                     f"{key}.vehicle_goal[{i}]", f"a goal index in 0..{len(self.goals) - 1}", goal
+                )
+
+    def check_dimensions(self, key: str) -> None:
+        """Every listed point has `dimensions` coordinates; generated layouts are 2-D only."""
+        d = self.dimensions
+        if d != 2 and self.layout.n_vehicles > 0:
+            raise ConfigError(
+                f"{key}.layout.n_vehicles", "0 in 3-D (generated layouts are 2-D only)", d
+            )
+        points = [("workspace.lower", self.workspace and self.workspace.lower)]
+        points += [("workspace.upper", self.workspace and self.workspace.upper)]
+        region = self.obstacles.region
+        points += [("obstacles.region.lower", region and region.lower)]
+        points += [("obstacles.region.upper", region and region.upper)]
+        points += [(f"starts[{i}]", p) for i, p in enumerate(self.starts)]
+        points += [(f"goals[{i}]", p) for i, p in enumerate(self.goals)]
+        fixed = enumerate(self.obstacles.fixed)
+        points += [(f"obstacles.fixed[{i}].centre", o.centre) for i, o in fixed]
+        for name, values in points:
+            if values is not None and len(values) != d:
+                shape = "[x, y]" if d == 2 else "[x, y, z]"
+                raise ConfigError(
+                    f"{key}.{name}", f"a point {shape} (scenario.dimensions={d})", list(values)
                 )
 
 
@@ -390,6 +417,39 @@ class Config:
     record: RecordConfig
     sensing: SensingConfig
 
+    def check(self, key: str) -> None:
+        check_space(self)
+
+
+SAMPLING_PLANNERS = ("paper", "passino", "paper_literal")  # the planners that work in 3-D
+
+
+def check_space(config: Config) -> None:
+    """What works in 3-D: the sampling planners (khatib and orca are 2-D only), escape none or
+    virtual_obstacle (random_walk turns angles: 2-D only) and full sensing (the log's
+    estimates are 2-D: range-limited sensing is 2-D only)."""
+    if config.scenario.dimensions == 2:
+        return
+    planner = config.planner
+    if not isinstance(planner, SampledPlannerConfig):
+        raise ConfigError(
+            "planner",
+            f"one of {', '.join(SAMPLING_PLANNERS)} in 3-D ({type(planner).__name__} is 2-D only)",
+            type(planner).__name__,
+        )
+    if planner.escape.strategy is EscapeStrategy.random_walk:
+        raise ConfigError(
+            "planner.escape.strategy",
+            "none or virtual_obstacle in 3-D (random_walk is 2-D only)",
+            planner.escape.strategy.value,
+        )
+    if not config.sensing.full:
+        raise ConfigError(
+            "sensing",
+            "full in 3-D (range-limited or noisy sensing is 2-D only)",
+            "range/neighbour_range/position_noise set",
+        )
+
 
 def without_options_off(resolved: dict[str, Any]) -> dict[str, Any]:
     """The resolved config as logged and digested: options added after the first logs are left
@@ -446,6 +506,7 @@ OPTIONS_OFF: list[tuple[tuple[str, ...], tuple[str, ...], Callable[[dict[str, An
         lambda obstacles: obstacles.get("motion") == ObstacleMotion.static.value,
     ),
     (("scenario",), ("safe_passes",), lambda scenario: scenario.get("safe_passes") == 1),
+    (("scenario",), ("dimensions",), lambda scenario: scenario.get("dimensions") == 2),
     (("scenario",), ("core_guard",), lambda scenario: scenario.get("core_guard") is False),
     (
         ("scenario", "layout"),

@@ -7,7 +7,9 @@ from __future__ import annotations
 import numpy as np
 
 from troop.config.schema import PerturbationConfig, PerturbationSide
+from troop.core.geometry import unit_vectors
 from troop.core.proximity import Proximity
+from troop.core.space import sphere_points
 
 
 def draw_perturbation(
@@ -20,6 +22,21 @@ def draw_perturbation(
     stream does not depend on which vehicles have arrived.
     """
     return perturbation_of(rng.random((2, len(steps))), steps, config)
+
+
+def perturbation_steps(
+    rng: np.random.Generator, headings: np.ndarray, steps: np.ndarray, config: PerturbationConfig
+) -> np.ndarray | None:
+    """(m, D) every vehicle's perturbation (Steps 13-14), or None when it is off (the draws are
+    made either way). In the plane dl along the heading turned by dtheta (`draw_perturbation`);
+    in 3-D dl (the same rule, from the first of three draws) along a direction uniform on the
+    sphere (`sphere_points` of the other two)."""
+    if headings.ndim == 1:
+        extra, offsets = draw_perturbation(rng, steps, config)
+        return extra[:, None] * unit_vectors(headings + offsets) if config.enabled else None
+    u = rng.random((3, len(steps)))
+    extra, _ = perturbation_of(u[:2], steps, config)
+    return extra[:, None] * sphere_points(u[1:]) if config.enabled else None
 
 
 def perturbation_of(

@@ -13,14 +13,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from troop.config.schema import ClampAt, Config
-from troop.core.behaviour import draw_perturbation
+from troop.core.behaviour import perturbation_steps
 from troop.core.escape import with_escape
-from troop.core.geometry import unit_vectors
 from troop.core.planners.base import Plan, Planner
 from troop.core.proximity import Proximity
 from troop.core.scenario import Scenario
 from troop.core.seeding import stream
 from troop.core.sensing import FullKnowledge, Sensor, make_sensor
+from troop.core.space import heading_vectors, kept_headings, toward
 from troop.core.state import StepRecord, TroopState
 
 
@@ -30,7 +30,7 @@ def initial_state(scenario: Scenario) -> TroopState:
     state = TroopState(
         positions=scenario.starts.copy(),
         displacement=np.zeros((m, dims)),
-        headings=np.arctan2(to_goal[:, 1], to_goal[:, 0]),
+        headings=toward(to_goal),
         arrived=np.zeros(m, dtype=bool),
         arrival_step=np.full(m, -1),
     )
@@ -62,13 +62,12 @@ def advance(
     lambda_i times the plan's speed; perturb it; keep the planner's safe-distance rule (its pair
     searches start from `proximity`, the pose's; None: one world's of its own)."""
     moving = ~state.arrived
-    angles = plan.headings
+    headings = plan.headings
     lengths = scenario.steps if plan.speeds is None else scenario.steps * plan.speeds
-    step = lengths[:, None] * unit_vectors(angles)
-    perturbation = planner.perturbation
-    extra, offsets = draw_perturbation(perturbation_rng, scenario.steps, perturbation)
-    if perturbation.enabled:
-        step += extra[:, None] * unit_vectors(angles + offsets)
+    step = lengths[:, None] * heading_vectors(headings)
+    extra = perturbation_steps(perturbation_rng, headings, scenario.steps, planner.perturbation)
+    if extra is not None:
+        step += extra
     positions = state.positions + np.where(moving[:, None], step, 0.0)
     proximity = Proximity(state.positions) if proximity is None else proximity
     positions = planner.keep_apart(
@@ -80,7 +79,7 @@ def advance(
         state,
         positions=positions,
         displacement=positions - state.positions,
-        headings=np.where(moving, angles, state.headings),
+        headings=kept_headings(moving, headings, state.headings),
     )
 
 

@@ -1,8 +1,9 @@
 """Moving obstacles (`scenario.obstacles.motion`): each obstacle's centre at step k.
 
 - constant_velocity: obstacle i keeps a speed s_i ~ U[speed_range] (distance per step) and a
-  heading phi_i ~ U[0, 2 pi), both drawn once.
-- random_walk: at every step each obstacle moves s ~ U[speed_range] in a new heading ~ U[0, 2 pi).
+  heading phi_i ~ U[0, 2 pi) (in 3-D a direction uniform on the sphere), both drawn once.
+- random_walk: at every step each obstacle moves s ~ U[speed_range] in a new heading ~ U[0, 2 pi)
+  (in 3-D a new uniform direction).
 
 A centre that would leave the workspace is reflected at its bounds (a mirror: that component of
 the velocity flips), so obstacles stay inside for any speed. Draws come from the
@@ -16,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from troop.config.schema import ObstacleMotion
-from troop.core.geometry import unit_vectors
+from troop.core.space import random_directions
 
 
 def reflect(
@@ -31,11 +32,12 @@ def reflect(
     return lower + np.where(odd, side - inside, inside), np.where(odd, -velocities, velocities)
 
 
-def random_velocities(rng: np.random.Generator, n: int, speed_range: list[float]) -> np.ndarray:
-    """(n, 2) velocities: speeds ~ U[lo, hi], headings ~ U[0, 2 pi) (speeds drawn first)."""
+def random_velocities(
+    rng: np.random.Generator, n: int, speed_range: list[float], dims: int = 2
+) -> np.ndarray:
+    """(n, D) velocities: speeds ~ U[lo, hi], then uniform directions (`random_directions`)."""
     speeds = rng.uniform(speed_range[0], speed_range[1], size=n)
-    headings = rng.uniform(0.0, 2.0 * np.pi, size=n)
-    return speeds[:, None] * unit_vectors(headings)
+    return speeds[:, None] * random_directions(rng, n, dims)
 
 
 @dataclass
@@ -55,7 +57,7 @@ class ObstacleTrack:
         n, dims = self.centres[0].shape
         self.velocity = np.zeros((n, dims))  # random_walk draws its own at every step
         if self.kind is ObstacleMotion.constant_velocity:
-            self.velocity = random_velocities(self.rng, n, self.speed_range)
+            self.velocity = random_velocities(self.rng, n, self.speed_range, dims)
 
     def at(self, k: int) -> np.ndarray:
         """(n, D) centres at step k."""
@@ -65,7 +67,8 @@ class ObstacleTrack:
 
     def advance(self) -> None:
         if self.kind is ObstacleMotion.random_walk:
-            self.velocity = random_velocities(self.rng, len(self.velocity), self.speed_range)
+            n, dims = self.velocity.shape
+            self.velocity = random_velocities(self.rng, n, self.speed_range, dims)
         centres, self.velocity = reflect(
             self.centres[-1] + self.velocity, self.velocity, self.lower, self.upper
         )

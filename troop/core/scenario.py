@@ -56,6 +56,11 @@ class Scenario:
     def n_vehicles(self) -> int:
         return len(self.starts)
 
+    @property
+    def dims(self) -> int:
+        """D: 2 in the plane, 3 for aerial troops (`scenario.dimensions`)."""
+        return self.starts.shape[1]
+
 
 def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     """The scenario for `seed`. Raises ScenarioError when it cannot be built."""
@@ -74,8 +79,8 @@ def build_scenario(config: ScenarioConfig, seed: int) -> Scenario:
     else:
         assert config.workspace is not None  # the config's rules require one without a layout
         workspace = box(config.workspace)
-        starts = np.asarray(config.starts, dtype=float).reshape(-1, 2)
-        goals = np.asarray(config.goals, dtype=float).reshape(-1, 2)
+        starts = np.asarray(config.starts, dtype=float).reshape(-1, config.dimensions)
+        goals = np.asarray(config.goals, dtype=float).reshape(-1, config.dimensions)
         vehicle_goal = np.asarray(config.vehicle_goal, dtype=np.intp)
         targets = goals[vehicle_goal]
     check_steps(workspace, list(config.step_range))
@@ -279,7 +284,7 @@ def place_obstacles(
         weights.append(weight)
         widths.append(width)
     return Obstacles(
-        np.asarray(centres, dtype=float).reshape(-1, 2),
+        np.asarray(centres, dtype=float).reshape(-1, region.lower.size),
         np.asarray(weights, dtype=float),
         np.asarray(widths, dtype=float),
     )

@@ -90,14 +90,25 @@ def obstacle_map(points: np.ndarray, obstacles: Obstacles, combine: ObstacleComb
     return values.reshape(points.shape[:-1])
 
 
+def map_height(workspace: Workspace) -> float | None:
+    """The height of the map's horizontal slice in 3-D: the middle of the workspace's z range
+    (None in the plane, where the map is the whole workspace)."""
+    if len(workspace.lower) == 2:
+        return None
+    return float(0.5 * (workspace.lower[2] + workspace.upper[2]))
+
+
 def map_grid(workspace: Workspace, cells: int) -> tuple[np.ndarray, np.ndarray]:
-    """Cell centres of a cells x cells grid over a 2-D workspace -> ((rows, cols, 2), (2,) cell
-    size). Row 0 is the lowest y; column 0 the lowest x."""
-    size = (workspace.upper - workspace.lower) / cells
+    """Cell centres of a cells x cells grid over the workspace's x and y -> ((rows, cols, D),
+    (2,) cell size); in 3-D at z = `map_height`. Row 0 is the lowest y; column 0 the lowest x."""
+    size = (workspace.upper[:2] - workspace.lower[:2]) / cells
     xs = workspace.lower[0] + (np.arange(cells) + 0.5) * size[0]
     ys = workspace.lower[1] + (np.arange(cells) + 0.5) * size[1]
     gx, gy = np.meshgrid(xs, ys)
-    return np.stack([gx, gy], axis=-1), size
+    height = map_height(workspace)
+    if height is None:
+        return np.stack([gx, gy], axis=-1), size
+    return np.stack([gx, gy, np.full_like(gx, height)], axis=-1), size
 
 
 def core_distances(points: np.ndarray, obstacles: Obstacles) -> np.ndarray:

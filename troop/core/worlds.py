@@ -39,25 +39,21 @@ from troop.core.peaks import (
     peaks_on_contour,
 )
 from troop.core.planners.base import CostTerms, Planner
-from troop.core.planners.contour import (
-    ContourPlanner,
-    contour_directions,
-    goal_cost,
-    neighbour_pairs,
-)
+from troop.core.planners.contour import ContourPlanner, goal_cost, neighbour_pairs
 from troop.core.proximity import Proximity
 from troop.core.scenario import Scenario
 from troop.core.sensing import Perception, close_pairs, exact
+from troop.core.space import contour_directions
 from troop.core.state import StepRecord, TroopState
 
 DRAWN = 64  # steps of perturbation draws taken from each world's stream at once
 
 
 def batchable(config: Config, scenario: Scenario, planner: Planner) -> bool:
-    """Whether a run of `config` steps here exactly as alone: the contour planner with at
-    least two vehicles (no 1-row goal matmul), full knowledge of static obstacles, no escape,
-    and every kernel call of its run alone one block (peaks_on_contour)."""
-    if type(planner) is not ContourPlanner or not config.sensing.full:
+    """Whether a run of `config` steps here exactly as alone: the contour planner in the plane
+    with at least two vehicles (no 1-row goal matmul), full knowledge of static obstacles, no
+    escape, and every kernel call of its run alone one block (peaks_on_contour)."""
+    if type(planner) is not ContourPlanner or not config.sensing.full or scenario.dims != 2:
         return False
     if config.planner.escape.strategy is not EscapeStrategy.none or scenario.world.moving:
         return False
@@ -396,7 +392,7 @@ def simulate_worlds(
             proximity = batch.proximity()
             separation = proximity.smallest()
         costs = batch_costs(batch, planner.config, proximity)
-        headings = planner.contour.angles[costs.chosen]
+        headings = planner.contour.headings[costs.chosen]
         seconds = (time.perf_counter() - started) / len(batch.worlds)
         yield WorldsPose(k, last, batch, costs, separation, seconds, scenarios, seen)
         batch = advance(batch, headings, k, planner, scenario, draws, proximity)

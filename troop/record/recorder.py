@@ -22,11 +22,13 @@ from troop.core.world import Obstacles
 
 @dataclass(frozen=True)
 class ObstacleMap:
-    """M_p sampled on a grid over the workspace (eq. 12), computed once per run."""
+    """M_p sampled on a grid over the workspace (eq. 12), computed once per run; in 3-D a
+    horizontal slice at `height` (`troop.core.world.map_height`)."""
 
     values: np.ndarray  # (rows, cols) float32, row 0 at the lowest y, column 0 the lowest x
-    lower: np.ndarray  # (2,) the workspace's lowest corner: the grid's origin
+    lower: np.ndarray  # (2,) the workspace's lowest corner in x and y: the grid's origin
     cell_size: np.ndarray  # (2,) width and height of a cell
+    height: float | None = None  # z of the slice in 3-D (None in the plane)
 
 
 @dataclass(frozen=True)

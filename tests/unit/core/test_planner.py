@@ -24,13 +24,13 @@ from troop.core.planners import make_planner
 from troop.core.planners.base import CostTerms, Plan
 from troop.core.planners.contour import (
     ContourPlanner,
-    contour_angles,
     contour_costs,
     goal_cost,
     neighbour_cost,
 )
 from troop.core.scenario import build_scenario
 from troop.core.sensing import exact
+from troop.core.space import contour_angles
 from troop.core.world import Obstacles
 
 # --- contour ---------------------------------------------------------------------------------
@@ -395,7 +395,7 @@ def test_contour_planner_heads_for_the_cheapest_contour_point(
     assert isinstance(contour, ContourPlanner)
     assert contour.perturbation is config.perturbation
     assert contour.contour.radius == config.contour_radius
-    np.testing.assert_array_equal(contour.contour.angles, contour_angles(config.n_directions))
+    np.testing.assert_array_equal(contour.contour.headings, contour_angles(config.n_directions))
     plan = contour.plan(positions, predicted, targets, np.zeros(len(positions), bool), exact(obs))
     assert isinstance(plan, Plan)
     expected = contour_costs(positions, predicted, targets, exact(obs), config)

@@ -14,7 +14,8 @@ import pytest
 from troop.config.schema import GoalCost, ObstacleCombine, without_options_off
 from troop.core import peaks as peaks_module
 from troop.core.peaks import peaks_on_contour
-from troop.core.planners.contour import contour_directions, goal_cost
+from troop.core.planners.contour import goal_cost
+from troop.core.space import contour_directions
 
 DIRECTIONS = contour_directions(72)
 

@@ -435,7 +435,7 @@ def test_fig7_every_iterations_logged_goal_vector_coloured_by_iteration(
     panels, bars = panel_axes(fig)
     assert [ax.get_title(loc="left") for ax in panels] == titles
     K = run.run.tally.steps
-    degrees = np.degrees(run.run.header.contour.angles)
+    degrees = np.degrees(run.run.header.contour.headings)
     arrived_at = arrival_poses(run)
     for j, (ax, bar) in enumerate(zip(panels, bars, strict=True)):
         vehicle = int(run.log.cost_vehicles[j])
@@ -489,8 +489,8 @@ def test_fig8_one_image_per_panel(logged: dict[str, Logged], name: str, panels: 
     )
     *axes, bar = fig.axes
     assert len(axes) == panels  # the first four cost vehicles at most
-    K, n = run.run.tally.steps, len(run.run.header.contour.angles)
-    degrees = np.degrees(run.run.header.contour.angles)
+    K, n = run.run.tally.steps, len(run.run.header.contour.headings)
+    degrees = np.degrees(run.run.header.contour.headings)
     group = run.run.scenario.vehicle_group
     arrived_at = arrival_poses(run)
     shown = []

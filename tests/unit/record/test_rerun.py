@@ -20,7 +20,7 @@ from support.runs import Interrupt, Run, composed, record
 
 from troop.config.schema import ContourPlannerConfig
 from troop.core.geometry import unit_vectors
-from troop.core.planners.contour import contour_angles
+from troop.core.space import contour_angles
 from troop.log_contract import RECORDING_FILE, TERMS
 from troop.record.rerun.recorder import RerunRecorder
 

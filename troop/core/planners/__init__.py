@@ -6,7 +6,8 @@ with Hydra (as `<name>_planner_schema`, which the `planner` group's options exte
 names (its safe-distance rule repeated and kept out of cores as the scenario's `safe_passes`
 and `core_guard` say). A planner that
 needs the run's facts (the vehicles' steps lambda_i, the sample time) is built from the config
-and the scenario; one built from its config alone is wrapped in `from_config`.
+and the scenario; one built from its config alone is wrapped in `from_config`, one that needs
+only the scenario's dimension D (2 or 3: the sampling planners) in `in_space`.
 """
 
 from __future__ import annotations
@@ -40,9 +41,14 @@ def from_config(implementation: Callable[[Any], Planner]) -> Factory:
     return lambda config, _scenario: implementation(config)
 
 
+def in_space(implementation: Callable[[Any, int], Planner]) -> Factory:
+    """The factory of a planner built from its config and the scenario's dimension D."""
+    return lambda config, scenario: implementation(config, scenario.dims)
+
+
 PLANNERS: dict[str, tuple[type[PlannerConfig], Factory]] = {
-    "contour": (ContourPlannerConfig, from_config(ContourPlanner)),  # planner=paper, =passino
-    "literal": (LiteralPlannerConfig, from_config(LiteralPlanner)),  # planner=paper_literal
+    "contour": (ContourPlannerConfig, in_space(ContourPlanner)),  # planner=paper, =passino
+    "literal": (LiteralPlannerConfig, in_space(LiteralPlanner)),  # planner=paper_literal
     "khatib": (KhatibPlannerConfig, from_config(KhatibPlanner)),  # planner=khatib
     "orca": (OrcaPlannerConfig, OrcaPlanner),  # planner=orca
 }

@@ -18,6 +18,7 @@ from troop.config.schema import ClampAt, PerturbationConfig
 from troop.core.behaviour import safe_distance_shift
 from troop.core.proximity import Proximity
 from troop.core.sensing import Perception
+from troop.core.space import heading_vectors
 from troop.core.world import Obstacles
 
 DECISION_KINDS = {  # log_metadata()["decision"]["kind"] of a planner without a contour
@@ -62,17 +63,24 @@ class EntryTerms(CostTerms):
 class Plan:
     """The planner's answer at pose k."""
 
-    headings: np.ndarray  # (m,) angle of each vehicle's chosen direction of motion
+    headings: np.ndarray  # (m,) angle (in 3-D: (m, 3) unit vector) of each vehicle's chosen
+    # direction of motion (`troop.core.space`)
     costs: CostTerms  # the decision data the recorders log (Figs. 7 and 8)
     speeds: np.ndarray | None = None  # (m,) fraction of lambda_i in [0, 1] (None: all 1)
 
 
 @dataclass(frozen=True)
 class Contour:
-    """The directions a sampling planner scores: theta_m (N,) at radius r around each vehicle."""
+    """The directions a sampling planner scores at radius r around each vehicle: headings
+    theta_m (N,) in the plane, unit vectors u_m (N, 3) in 3-D (`troop.core.space`)."""
 
-    angles: np.ndarray  # (N,) theta_m
+    headings: np.ndarray  # (N,) theta_m, or (N, 3) u_m
     radius: float  # r
+
+    @property
+    def directions(self) -> np.ndarray:
+        """(N, D) unit vectors u_m."""
+        return heading_vectors(self.headings)
 
 
 class Planner(Protocol):

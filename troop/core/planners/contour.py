@@ -1,15 +1,15 @@
 """The sampled-contour planner (Section 4.1, Steps 1-5): `planner=paper` and `planner=passino`.
 
-Each vehicle i scores N points x_im = p_i + r [cos theta_m, sin theta_m], theta_m = m 2 pi / N, with
+Each vehicle i scores N points x_im = p_i + r u_m, u_m = [cos theta_m, sin theta_m] with
+theta_m = m 2 pi / N (in 3-D: N directions of a Fibonacci lattice on the sphere), with
   J_im = w1 M_p(x_im) + w2 g(x_im) + w3 sum_j exp(-||x_im - q_j||^2 / s^2)
 (obstacles, goal, neighbours at their predicted positions q_j) and steps toward argmin_m J_im.
 Each vehicle scores the obstacles it knows, at the centres it estimates, and the neighbours it
-sees (`troop.core.sensing`). Arrays: positions (m, 2), costs (m, N).
+sees (`troop.core.sensing`). Arrays: positions (m, D), costs (m, N).
 """
 
 from __future__ import annotations
 
-from functools import cache
 from typing import Any
 
 import numpy as np
@@ -21,25 +21,13 @@ from troop.config.schema import (
     Precision,
     SampledPlannerConfig,
 )
-from troop.core.geometry import matmul_rows, squared_norms, unit_vectors
+from troop.core.geometry import matmul_rows, squared_norms
 from troop.core.peaks import peaks_on_contour
 from troop.core.planners.base import Contour, CostTerms, Plan, TroopRules
 from troop.core.proximity import Proximity
 from troop.core.sensing import KnownObstacles, Perception
+from troop.core.space import contour_directions, contour_headings
 from troop.core.world import Obstacles, obstacle_map
-
-
-def contour_angles(n_directions: int) -> np.ndarray:
-    """(N,) theta_m = m 2 pi / N, m = 0..N-1 (Step 1)."""
-    return np.arange(n_directions) * (2.0 * np.pi / n_directions)
-
-
-@cache
-def contour_directions(n_directions: int) -> np.ndarray:
-    """(N, 2) unit vectors u_m at the contour angles, read-only, computed once per N."""
-    directions = unit_vectors(contour_angles(n_directions))
-    directions.setflags(write=False)
-    return directions
 
 
 def goal_cost(
@@ -167,7 +155,7 @@ def goal_and_obstacle_costs(
     dtype: type = np.float64,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(m, N) w2 g and w1 M_p on every vehicle's contour (Step 3), over what it knows."""
-    directions = contour_directions(planner.n_directions)
+    directions = contour_directions(planner.n_directions, positions.shape[1])
     r = planner.contour_radius
     goal = goal_cost(positions, directions, r, targets, planner.goal_cost, planner.w_goal, dtype)
     obstacle = obstacle_cost(
@@ -194,7 +182,7 @@ def contour_costs(
     planner's precision (the neighbour term in float32 either way)."""
     dtype = np.float32 if planner.precision is Precision.float32 else np.float64
     goal, obstacle = goal_and_obstacle_costs(positions, targets, perception, planner, dtype)
-    directions = contour_directions(planner.n_directions)
+    directions = contour_directions(planner.n_directions, positions.shape[1])
     r = planner.contour_radius
     neighbour = neighbour_cost(
         positions,
@@ -212,10 +200,18 @@ def contour_costs(
     return CostTerms(goal, obstacle, neighbour, composite)
 
 
+def contour_metadata(contour: Contour) -> dict[str, Any]:
+    """troop.world's contour: `contour_angles` theta_m in the plane, `contour_directions` (N
+    [x, y, z]) in 3-D."""
+    if contour.headings.ndim == 1:
+        return {"contour_angles": contour.headings.tolist()}
+    return {"contour_directions": contour.headings.tolist()}
+
+
 def scoring_metadata(contour: Contour, planner: SampledPlannerConfig) -> dict[str, Any]:
     """The contour and the goal and obstacle terms' parameters, as troop.world holds them."""
     return {
-        "contour_angles": contour.angles.tolist(),
+        **contour_metadata(contour),
         "contour_radius": planner.contour_radius,
         "w_obstacle": planner.w_obstacle,
         "obstacle_combine": planner.obstacle_combine.value,
@@ -228,9 +224,9 @@ def scoring_metadata(contour: Contour, planner: SampledPlannerConfig) -> dict[st
 class ContourPlanner(TroopRules):
     """Steps 1-5 for the whole troop: score the contour, head for its cheapest point."""
 
-    def __init__(self, config: ContourPlannerConfig) -> None:
+    def __init__(self, config: ContourPlannerConfig, dims: int = 2) -> None:
         self.config = config
-        self.contour = Contour(contour_angles(config.n_directions), config.contour_radius)
+        self.contour = Contour(contour_headings(config.n_directions, dims), config.contour_radius)
         self.perturbation = config.perturbation
 
     def plan(
@@ -242,7 +238,7 @@ class ContourPlanner(TroopRules):
         perception: Perception,
     ) -> Plan:
         costs = contour_costs(positions, predicted, targets, perception, self.config)
-        return Plan(self.contour.angles[costs.chosen], costs)
+        return Plan(self.contour.headings[costs.chosen], costs)
 
     def log_metadata(self) -> dict[str, Any]:
         """The parameters a reader needs to recompute the logged cost vectors (troop.world)."""

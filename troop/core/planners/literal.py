@@ -15,7 +15,7 @@ logged neighbour vector is zeros) and steps toward argmin_m J_im (Steps 5-6). Re
   (`troop.core.behaviour.consecutive_pair_shift`).
 - Clamping into the workspace at the start of each step ("Set x(min, max) <- Workspace").
 - Steps 13-14: the pseudo-code's one-sided perturbation (`planner.perturbation`).
-Arrays: positions (m, 2), costs (m, N).
+Arrays: positions (m, D), costs (m, N).
 """
 
 from __future__ import annotations
@@ -27,13 +27,10 @@ import numpy as np
 from troop.config.schema import ClampAt, LiteralPlannerConfig
 from troop.core.behaviour import consecutive_pair_shift
 from troop.core.planners.base import Contour, CostTerms, Plan
-from troop.core.planners.contour import (
-    contour_angles,
-    goal_and_obstacle_costs,
-    scoring_metadata,
-)
+from troop.core.planners.contour import goal_and_obstacle_costs, scoring_metadata
 from troop.core.proximity import Proximity
 from troop.core.sensing import Perception
+from troop.core.space import contour_headings
 from troop.core.world import Obstacles, obstacle_map
 
 
@@ -52,9 +49,9 @@ class LiteralPlanner:
     """Steps 1-16 as written: the contour scored by obstacles and goal, consecutive-pair shifts,
     clamping at the start of each step."""
 
-    def __init__(self, config: LiteralPlannerConfig) -> None:
+    def __init__(self, config: LiteralPlannerConfig, dims: int = 2) -> None:
         self.config = config
-        self.contour = Contour(contour_angles(config.n_directions), config.contour_radius)
+        self.contour = Contour(contour_headings(config.n_directions, dims), config.contour_radius)
         self.perturbation = config.perturbation
 
     @property
@@ -70,7 +67,7 @@ class LiteralPlanner:
         perception: Perception,
     ) -> Plan:
         costs = literal_costs(positions, targets, perception, self.config)
-        return Plan(self.contour.angles[costs.chosen], costs)
+        return Plan(self.contour.headings[costs.chosen], costs)
 
     def keep_apart(
         self,

@@ -34,6 +34,8 @@ from troop.log_contract import (
     SENSING_MESSAGE_FIELDS,
     TERMS,
     VEHICLE_COSTS_FIELDS,
+    WORLD_DIMENSIONS,
+    WORLD_MAP_HEIGHT,
     WORLD_MOTION,
     WORLD_SENSING,
     group_colour,
@@ -67,6 +69,7 @@ def world_metadata(header: RunHeader) -> dict[str, str]:
         "n_vehicles": scenario.n_vehicles,
         "cost_vehicles": header.cost_vehicles.tolist(),
         **options_metadata(header),
+        **space_metadata(header),
     }
     return {key: json.dumps(value) for key, value in values.items()}
 
@@ -94,18 +97,32 @@ def options_metadata(header: RunHeader) -> dict[str, Any]:
     return values
 
 
-def flat_pose(x: float, y: float) -> Pose:
-    return Pose(position=Vector3(x=x, y=y), orientation=Quaternion(w=1.0))
+def space_metadata(header: RunHeader) -> dict[str, Any]:
+    """In 3-D only (a run in the plane keeps its bytes): the dimension and the height of the
+    obstacle map's slice."""
+    if header.scenario.dims == 2:
+        return {}
+    return {WORLD_DIMENSIONS: 3, WORLD_MAP_HEIGHT: header.obstacle_map.height}
+
+
+def flat_pose(x: float, y: float, z: float = 0.0) -> Pose:
+    return Pose(position=Vector3(x=x, y=y, z=z), orientation=Quaternion(w=1.0))
+
+
+def point_pose(point: np.ndarray) -> Pose:
+    """An identity-oriented pose at a (D,) point (z = 0 in the plane)."""
+    return flat_pose(*(float(v) for v in point))
 
 
 def grid(stamp: Timestamp, obstacle_map: ObstacleMap) -> Grid:
-    """foxglove.Grid of M_p: one FLOAT32 field, row 0 at the lowest y."""
+    """foxglove.Grid of M_p: one FLOAT32 field, row 0 at the lowest y (in 3-D the slice at
+    the map's height, which the grid's pose carries as its z)."""
     values = obstacle_map.values.astype("<f4")
     columns = values.shape[1]
     return Grid(
         timestamp=stamp,
         frame_id=FRAME,
-        pose=flat_pose(*obstacle_map.lower),
+        pose=flat_pose(*obstacle_map.lower, obstacle_map.height or 0.0),
         column_count=columns,
         cell_size=Vector2(x=obstacle_map.cell_size[0], y=obstacle_map.cell_size[1]),
         row_stride=columns * 4,
@@ -124,25 +141,26 @@ def goal_scene(stamp: Timestamp, header: RunHeader) -> SceneUpdate:
         entity = update.entities.add(timestamp=stamp, frame_id=FRAME, id=f"goal {g}")
         r, gr, b = (channel / 255.0 for channel in group_colour(g))
         entity.spheres.add(
-            pose=flat_pose(goal[0], goal[1]),
-            size=Vector3(x=2 * radius, y=2 * radius, z=0.05),
+            pose=point_pose(goal),
+            size=Vector3(x=2 * radius, y=2 * radius, z=2 * radius if len(goal) == 3 else 0.05),
             color=Color(r=r, g=gr, b=b, a=0.6),
         )
     return update
 
 
 def obstacle_scene(stamp: Timestamp, header: RunHeader) -> SceneUpdate:
-    """Per obstacle a cylinder of diameter 2 v_i and one of its core."""
+    """Per obstacle a cylinder of diameter 2 v_i and one of its core (in 3-D: spheres)."""
     s = header.scenario
     obstacles = s.world.obstacles
     update = SceneUpdate()
     for i, (centre, width) in enumerate(zip(obstacles.centres, obstacles.widths, strict=True)):
         entity = update.entities.add(timestamp=stamp, frame_id=FRAME, id=f"obstacle {i}")
-        pose = flat_pose(centre[0], centre[1])
+        pose = point_pose(centre)
         for diameter, alpha in ((2 * width, 0.25), (2 * s.core_radius * width, 0.8)):
-            entity.cylinders.add(
+            shapes = entity.cylinders if len(centre) == 2 else entity.spheres
+            shapes.add(
                 pose=pose,
-                size=Vector3(x=diameter, y=diameter, z=0.1),
+                size=Vector3(x=diameter, y=diameter, z=0.1 if len(centre) == 2 else diameter),
                 color=Color(r=0.8, g=0.1, b=0.1, a=alpha),
             )
     return update
@@ -159,12 +177,27 @@ POSE_LAYOUT = wire.layout(  # a foxglove.Pose entry of PosesInFrame.poses (field
 )
 
 
+def orientations(headings: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Quaternion columns (x, y, z, w) turning the +x axis onto each heading: (m,) angles (a
+    yaw) or (m, 3) unit vectors u (the rotation by the half-way vector h = (x + u) / |x + u|:
+    w = h_x, (x, y, z) = x cross h = (0, -h_z, h_y); u = -x turns by pi about z)."""
+    zeros = np.zeros(len(headings))
+    if headings.ndim == 1:
+        half = 0.5 * headings
+        return zeros, zeros, np.sin(half), np.cos(half)
+    halfway = headings + np.array([1.0, 0.0, 0.0])
+    norms = np.linalg.norm(halfway, axis=1)
+    back = norms < 1e-12  # u = -x: h = +y
+    halfway = halfway / np.where(back, 1.0, norms)[:, None]
+    halfway[back] = [0.0, 1.0, 0.0]
+    return zeros, -halfway[:, 2], halfway[:, 1], halfway[:, 0]
+
+
 def poses_in_frame(stamp: Timestamp, positions: np.ndarray, headings: np.ndarray) -> bytes:
-    """foxglove.PosesInFrame of (m, 2) positions, encoded as one block (z = 0, yaw = heading)."""
-    zeros = np.zeros(len(positions))
-    half = 0.5 * headings
-    columns = (positions[:, 0], positions[:, 1], zeros, zeros, zeros, np.sin(half), np.cos(half))
-    poses = POSE_LAYOUT.encode(*columns)
+    """foxglove.PosesInFrame of (m, D) positions (z = 0 in the plane) turned to their (m,) or
+    (m, 3) headings (`orientations`), encoded as one block."""
+    height = positions[:, 2] if positions.shape[1] == 3 else np.zeros(len(positions))
+    poses = POSE_LAYOUT.encode(positions[:, 0], positions[:, 1], height, *orientations(headings))
     return PosesInFrame(timestamp=stamp, frame_id=FRAME).SerializeToString() + poses.tobytes()
 
 
@@ -177,7 +210,10 @@ def obstacle_pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
     """The obstacles' true centres at pose k, in obstacle order, identity orientation."""
     assert step.obstacles is not None, "a moving world's step carries its obstacles"
     centres = step.obstacles.centres
-    return poses_in_frame(stamp, centres, np.zeros(len(centres)))
+    ahead = (
+        np.zeros(len(centres)) if centres.shape[1] == 2 else np.tile([1.0, 0, 0], (len(centres), 1))
+    )
+    return poses_in_frame(stamp, centres, ahead)
 
 
 def packed_mask(mask: np.ndarray) -> bytes:

@@ -106,7 +106,7 @@ class RerunRecorder:
         self.trailed = trailed(header.scenario.n_vehicles)
         self.contour = header.contour
         if self.contour is not None:
-            self.directions = unit_vectors(self.contour.angles)  # (N, 2)
+            self.directions = self.contour.directions  # (N, D)
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=header.recording_id)
         try:
             self.stream.set_sinks(

@@ -163,7 +163,7 @@ def log_cost_styles(stream: rr.RecordingStream, header: RunHeader) -> None:
     found = decision(header)
     if found is None:
         assert header.contour is not None
-        abscissa = np.degrees(header.contour.angles)
+        abscissa = np.degrees(header.contour.headings)
     else:
         abscissa = np.arange(len(found["entries"]))
     positions = rr.components.TensorDataBatch(abscissa.astype(np.float32)).described(
