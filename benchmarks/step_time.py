@@ -21,6 +21,11 @@ peaks times N in the precision used (float32 for neighbours, and for obstacles w
 `planner.precision=float32`), `eval ratio` the step over it. `--planners` names options of the
 `planner` group (default: paper alone). BLAS runs on one thread (OPENBLAS_NUM_THREADS=1 unless
 set): the targets are per core.
+
+The 3-D rows (`scenario.dimensions=3`, a sampling planner) are `aerial`'s world grown to the
+size: the troop in a vertical grid 2 apart at the workspace's near side, its two groups
+crossing to the far corners at swapped heights, the obstacles as balls in the band between,
+N = 72 and N = 200 directions on the sphere (their floor counts their N).
 """
 
 from __future__ import annotations
@@ -31,13 +36,21 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core; before numpy loa
 
 import argparse
 import itertools
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from troop.app.configs import compose_config
-from troop.config.schema import ContourPlannerConfig, Precision, SampledPlannerConfig
+from troop.config.schema import (
+    BoxConfig,
+    Config,
+    ContourPlannerConfig,
+    Precision,
+    SampledPlannerConfig,
+    ScenarioConfig,
+)
 from troop.core.loop import run_steps
 from troop.core.planners import make_planner
 from troop.core.planners.contour import neighbour_pairs
@@ -61,22 +74,55 @@ class Row:
     world: str  # what differs from today's step
     overrides: tuple[str, ...]  # the config overrides that make it so
     planner: str = "paper"  # the `planner` option
+    dims: int = 2  # 3: aerial's world at this size (`aerial_scenario`)
+    directions: int = N_DIRECTIONS  # N, if the planner samples a contour
 
     def config_overrides(self) -> tuple[str, ...]:
+        world = ("scenario=aerial",)
+        if self.dims == 2:
+            n = self.vehicles
+            world = ("scenario=swarm", f"scenario.layout.n_vehicles={n}")
+            world += (f"scenario.layout.n_groups={min(4, n)}",)
         return (
-            "scenario=swarm",
-            f"scenario.layout.n_vehicles={self.vehicles}",
-            f"scenario.layout.n_groups={min(4, self.vehicles)}",
+            *world,
             f"scenario.obstacles.count={self.obstacles}",
-            *planner_overrides(self.planner),
+            *planner_overrides(self.planner, self.directions),
             *self.overrides,
         )
 
+    def config(self) -> Config:
+        config = compose_config(*self.config_overrides())
+        if self.dims == 2:
+            return config
+        return replace(config, scenario=aerial_scenario(config.scenario, self.vehicles))
 
-def planner_overrides(planner: str) -> tuple[str, ...]:
-    """The planner option, with N = 72 directions if it samples a contour."""
+
+def planner_overrides(planner: str, directions: int = N_DIRECTIONS) -> tuple[str, ...]:
+    """The planner option, with N directions if it samples a contour."""
     sampled = isinstance(compose_config(f"planner={planner}").planner, SampledPlannerConfig)
-    return (f"planner={planner}", *([f"planner.n_directions={N_DIRECTIONS}"] * sampled))
+    return (f"planner={planner}", *([f"planner.n_directions={directions}"] * sampled))
+
+
+def aerial_scenario(aerial: ScenarioConfig, m: int) -> ScenarioConfig:
+    """`aerial` grown to m drones (its workspace at least): starts on a vertical grid 2 apart
+    (x across, z up) 3 in from the near side (y), group i % 2 bound for the far corner at the
+    other group's side and height; the obstacles' band between spans the width and height."""
+    cols = math.ceil(math.sqrt(m))
+    half = max(15.0, cols + 5.0)  # the grid and a margin of 5 each side, at least aerial's
+    top = max(16.0, 2.0 * cols + 4.0)
+    i = np.arange(m)
+    x, z = 2.0 * (i % cols) - (cols - 1.0), 2.0 + 2.0 * (i // cols)
+    starts = np.stack([x, np.full(m, -half + 3.0), z], axis=1)
+    goals = [[half - 5.0, half - 5.0, top - 2.0], [-half + 5.0, half - 5.0, 2.0]]
+    region = BoxConfig([-half, -half + 6.0, 1.0], [half, half - 8.0, top - 1.0])
+    return replace(
+        aerial,
+        workspace=BoxConfig([-half, -half, 0.0], [half, half, top]),
+        starts=starts.tolist(),
+        goals=goals,
+        vehicle_goal=(i % 2).tolist(),
+        obstacles=replace(aerial.obstacles, region=region),
+    )
 
 
 @dataclass(frozen=True)
@@ -87,13 +133,14 @@ class Timing:
     obstacle_peaks: float  # (vehicle, obstacle) pairs kept by the cutoff
     neighbour_peaks: float  # (vehicle, neighbour) pairs
     single: bool  # obstacles in float32 (planner.precision=float32)
+    directions: int  # N (the peaks' exponentials per pair)
 
 
 def step_ms(row: Row, steps: int) -> Timing:
     """Median ms per whole step of the loop over `steps` steps after one warm-up step, and the
     peaks evaluated at the last of them (counted after the clock stops: counting between steps
     slowed the steps, by 10x at 100,000 vehicles)."""
-    config = compose_config(*row.config_overrides())
+    config = row.config()
     scenario = build_scenario(config.scenario, config.seed)
     records = run_steps(config, scenario, make_planner(config.planner, scenario))
     stamps: list[float] = []
@@ -104,7 +151,7 @@ def step_ms(row: Row, steps: int) -> Timing:
     records.close()
     single = getattr(config.planner, "precision", Precision.float64) is Precision.float32
     ms = 1e3 * float(np.median(np.diff(stamps)[1:]))
-    return Timing(ms, *evaluated_peaks(kept[0], config.planner), single)
+    return Timing(ms, *evaluated_peaks(kept[0], config.planner), single, row.directions)
 
 
 def evaluated_peaks(record: StepRecord, planner: object) -> tuple[int, int]:
@@ -139,8 +186,8 @@ def bare_exp_ms(values: int, repeats: int = 7, dtype: type = np.float64) -> floa
 
 def evaluated_ms(timing: Timing) -> float:
     """The bare exponentials of the peaks a step evaluated, in the precision it used."""
-    obstacles = round(timing.obstacle_peaks * N_DIRECTIONS)
-    neighbours = round(timing.neighbour_peaks * N_DIRECTIONS)
+    obstacles = round(timing.obstacle_peaks * timing.directions)
+    neighbours = round(timing.neighbour_peaks * timing.directions)
     if obstacles + neighbours == 0:
         return np.nan  # nothing evaluated (not a sampling planner)
     single = np.float32 if timing.single else np.float64
@@ -190,7 +237,18 @@ def groups(sizes: list[int], planner: str, today_only: bool) -> list[list[Row]]:
             planner,
         ),
     ]
-    return [*sensing, *dense, moving]
+    space = [
+        [
+            Row(m, N_OBSTACLES, "today", (), planner),
+            *(
+                Row(m, N_OBSTACLES, f"3-D (aerial grown), N = {n}", (), planner, 3, n)
+                for n in (N_DIRECTIONS, 200)
+            ),
+        ]
+        for m in sizes
+        if isinstance(compose_config(f"planner={planner}").planner, SampledPlannerConfig)
+    ]
+    return [*sensing, *dense, moving, *space]
 
 
 def best_ms(rows: list[Row], steps: int, repeats: int) -> list[Timing]:
@@ -220,7 +278,7 @@ def main() -> None:
         times = best_ms(rows, args.steps, args.repeats)
         for row, timing in zip(rows, times, strict=True):
             step = timing.ms
-            bare = bare_exp_ms(row.vehicles * N_DIRECTIONS * row.obstacles)
+            bare = bare_exp_ms(row.vehicles * row.directions * row.obstacles)
             peaks = (timing.obstacle_peaks + timing.neighbour_peaks) / row.vehicles
             floor = evaluated_ms(timing)
             print(

@@ -1,6 +1,10 @@
 """Drawing shared by the figures: the map backdrop, obstacles, goals, vehicles, paths, legends
 and the step each vehicle arrived.
 
+Maps are of the plane x-y: the workspace itself in 2-D; in 3-D the view from above (`top`:
+points projected onto x-y, obstacles and goals as the circles of their radius there, their
+heights written beside them), the obstacle map being a horizontal slice at one height.
+
 matplotlib's object API (`Figure`, no pyplot): no display, no global state.
 """
 
@@ -21,6 +25,7 @@ from pipelines.colour_scales import LINEAR, ColourScale, colour_bar
 from pipelines.metrics import arrival_steps
 from pipelines.read import RunLog
 from troop.atomic import write_atomically
+from troop.log_contract import WORLD_MAP_HEIGHT
 from troop.log_contract import group_colour as group_rgb
 
 DPI = 150
@@ -30,6 +35,12 @@ XY = ("x$_1$ (distance units)", "x$_2$ (distance units)")
 ITERATION = "iteration k (steps)"
 LINESTYLES = ("-", "--", ":", "-.")
 ARRIVAL: dict[str, Any] = {"color": "red", "linestyle": "--", "linewidth": 1.5}  # arrival marks
+HEIGHT: dict[str, Any] = {  # a height written beside a point seen from above (3-D)
+    "fontsize": 6.5,
+    "va": "center",
+    "zorder": 1.5,  # above the circles, below the vehicles and paths
+    "bbox": {"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.7},
+}
 
 
 def group_colour(group: int) -> tuple[float, float, float, float]:
@@ -48,9 +59,41 @@ def new_figure(size: tuple[float, float] = MAP_SIZE) -> Figure:
     return Figure(figsize=size, layout="constrained")
 
 
+def top(points: np.ndarray) -> np.ndarray:
+    """(..., D) points -> (..., 2) their x and y: the points themselves in the plane, the view
+    from above in 3-D."""
+    return points[..., :2]
+
+
+def plane_extent(log: RunLog) -> tuple[float, float, float, float]:
+    """(x0, x1, y0, y1): the workspace's bounds in x and y."""
+    lower, upper = log.world["workspace"]
+    return lower[0], upper[0], lower[1], upper[1]
+
+
+def top_view(log: RunLog, title: str) -> str:
+    """A map's title, saying in 3-D that the map is the view from above."""
+    if log.dims == 2:
+        return title
+    return f"{title}\ntop view (x-y projection; heights z beside obstacles and goals)"
+
+
+def map_slice(log: RunLog, title: str) -> str:
+    """A title of the obstacle map or a field on its grid, naming in 3-D the slice's height."""
+    if log.dims == 2:
+        return title
+    return f"{title}\nhorizontal slice at z = {log.world[WORLD_MAP_HEIGHT]:g}"
+
+
+def backdrop(log: RunLog) -> np.ndarray:
+    """The obstacle map under the figures that draw vehicles: M_p in the plane; none in 3-D,
+    where a slice at one height would hide every obstacle off it from a top view."""
+    return log.obstacle_map if log.dims == 2 else np.zeros((0, 0), np.float32)
+
+
 def workspace_frame(ax: Axes, log: RunLog) -> None:
     """Workspace coordinates on `ax`: its bounds, equal aspect, y up, the axis labels."""
-    (x0, y0), (x1, y1) = log.world["workspace"]
+    x0, x1, y0, y1 = plane_extent(log)
     ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel=XY[0], ylabel=XY[1])
 
 
@@ -66,9 +109,8 @@ def map_axes(
     """The map background: `field` (rows, cols; row 0 at the lowest y) over the workspace, with its
     colour bar in `scale`; equal aspect, y up."""
     ax = fig.add_subplot()
-    (x0, y0), (x1, y1) = log.world["workspace"]
     if field.size:
-        extent = (x0, x1, y0, y1)
+        extent = plane_extent(log)
         image = ax.imshow(field, origin="lower", extent=extent, cmap=cmap, norm=scale.norm)
         colour_bar(fig, image, ax, label, scale, shrink=0.9)
     workspace_frame(ax, log)
@@ -77,8 +119,9 @@ def map_axes(
 
 
 def grey_map_axes(fig: Figure, log: RunLog, title: str) -> Axes:
-    """The obstacle map in grey: the backdrop of the figures that draw vehicles over it."""
-    return map_axes(fig, log, log.obstacle_map, "M$_p$ (cost)", "Greys", title)
+    """The obstacle map in grey: the backdrop of the figures that draw vehicles over it (none in
+    3-D: `backdrop`), the title saying so of a top view."""
+    return map_axes(fig, log, backdrop(log), "M$_p$ (cost)", "Greys", top_view(log, title))
 
 
 def draw_contours(ax: Axes, log: RunLog, field: np.ndarray, colour: str) -> None:
@@ -86,26 +129,27 @@ def draw_contours(ax: Axes, log: RunLog, field: np.ndarray, colour: str) -> None
     constant field."""
     if not field.size or field.min() == field.max():
         return
-    (x0, y0), (x1, y1) = log.world["workspace"]
-    extent = (x0, x1, y0, y1)
+    extent = plane_extent(log)
     style: dict[str, Any] = {"colors": colour, "linewidths": 0.5, "alpha": 0.6}
     ax.contour(field, levels=10, origin="lower", extent=extent, **style)
 
 
 def draw_obstacles(ax: Axes, log: RunLog, ink: str, centres: np.ndarray | None = None) -> None:
     """Obstacle centres (white + edged in black, seen on any background) and cores (dashed
-    circles of radius core_radius v_i, in `ink`), at `centres` (n, 2) (default: at pose 0)."""
+    circles of radius core_radius v_i, in `ink`), at `centres` (n, D) (default: at pose 0); in
+    3-D seen from above, each with its height."""
     if centres is None:
-        centres = log.world_array("obstacle_centres").reshape(-1, 2)
+        centres = log.points("obstacle_centres")
     core = log.world["core_radius"]
     widths = log.world_array("obstacle_widths")
-    for i, (centre, width) in enumerate(zip(centres, widths, strict=True)):
+    for i, (centre, width) in enumerate(zip(top(centres), widths, strict=True)):
         label = f"core ({core:g} v$_i$)" if i == 0 else None
         ax.add_patch(
             Circle(tuple(centre), core * width, fill=False, ec=ink, ls="--", lw=0.9, label=label)
         )
+    write_heights(ax, centres, core * widths)
     ax.plot(
-        *centres.T,
+        *top(centres).T,
         "+",
         color="white",
         markersize=9,
@@ -116,26 +160,38 @@ def draw_obstacles(ax: Axes, log: RunLog, ink: str, centres: np.ndarray | None =
     )
 
 
+def write_heights(ax: Axes, points: np.ndarray, radii: np.ndarray) -> None:
+    """In 3-D, beside each of the (p, 3) points seen from above, its height z, at the right of
+    its circle of radius (p,) `radii`; nothing in the plane."""
+    if points.shape[-1] == 2:
+        return
+    for (x, y, z), radius in zip(points, radii, strict=True):
+        ax.annotate(
+            f"z {z:.1f}", (x + radius, y), xytext=(2, 0), textcoords="offset points", **HEIGHT
+        )
+
+
 def draw_goals(ax: Axes, log: RunLog) -> None:
     """Goals as stars in the colour of the group heading there, with the tolerance circle; each
     vehicle's own target as a dot where targets are not the goal points themselves."""
-    goals = log.world_array("goals").reshape(-1, 2)
+    goals = log.points("goals")
     vehicle_goal = np.asarray(log.world["vehicle_goal"])
     group = np.asarray(log.world["vehicle_group"])
     tolerance = log.world["goal_tolerance"]
     targets = log.targets
     if not np.allclose(targets, goals[vehicle_goal]):
         for g, members in groups(log):
-            ax.plot(*targets[members].T, ".", color=group_colour(g), markersize=2, ls="none")
+            ax.plot(*top(targets[members]).T, ".", color=group_colour(g), markersize=2, ls="none")
         legend_entry(ax, "own target", marker=".", color="grey")
     for g, point in enumerate(goals):
         heading = group[vehicle_goal == g]
         colour = group_colour(heading[0]) if len(heading) else "grey"
-        ax.plot(*point, "*", color=colour, markersize=16, markeredgecolor="black")
+        ax.plot(*top(point), "*", color=colour, markersize=16, markeredgecolor="black")
         if tolerance is not None:
             ax.add_patch(
-                Circle(tuple(point), tolerance, fill=False, edgecolor=colour, linewidth=1.2)
+                Circle(tuple(top(point)), tolerance, fill=False, edgecolor=colour, linewidth=1.2)
             )
+    write_heights(ax, goals, np.full(len(goals), tolerance or 0.0))
     legend_entry(ax, "goal", marker="*", color="white", markeredgecolor="black", markersize=14)
 
 
@@ -147,7 +203,7 @@ def draw_vehicles(
     m = log.n_vehicles
     for g, members in groups(log):
         ax.plot(
-            *log.positions[k, members].T,
+            *top(log.positions[k, members]).T,
             linestyle="none",
             color=group_colour(g),
             markersize=size * (8 if m <= 20 else max(1.5, 8 * np.sqrt(20 / m))),
@@ -170,7 +226,7 @@ def draw_paths(ax: Axes, log: RunLog, last: int) -> None:
     scale = min(1.0, np.sqrt(10 / log.n_vehicles))
     for g, members in groups(log):
         ax.plot(
-            *polylines(log.positions[: last + 1, members]).T,
+            *polylines(top(log.positions[: last + 1, members])).T,
             color=group_colour(g),
             linewidth=1.4 * max(scale, 0.4),
             alpha=max(scale, 0.35),

@@ -15,6 +15,7 @@ r"""Figures of a run, from its log: the figures of section 5 of Sanyal et al. (2
 | `fig9_paths.png` | Fig. 9 | the final paths over the obstacle map, starts, ends, goals |
 | `world_tracks.png` | - | moving obstacles: the paths with every obstacle's track |
 | `world_discovery.png` | - | sensing: where and when each obstacle was first sensed |
+| `altitude.png` | - | 3-D: every vehicle's altitude z against k and t, goal altitudes |
 
 Figs. 4, 7 and 8 show a contour planner's goal function and cost vectors: for a planner without
 a contour (troop.world `decision`, e.g. `planner=khatib`) they are skipped, and the command's
@@ -26,6 +27,13 @@ clipped below ...)").
 Maps are in workspace coordinates, y up, equal aspect. The goal function is recomputed from the
 metadata (`goal_cost`, `w_goal`, the goal point) on the obstacle map's grid.
 
+A 3-D run (troop.world `dimensions` 3) draws the same files: the maps of the troop (Figs. 2, 6, 9,
+`world_tracks`) are top views, x-y projections titled so, obstacles and goals the circles of
+their radius at their x-y with their heights beside them; Figs. 3 and 4 are the horizontal
+slice of the logged map (at `obstacle_map_height`); Figs. 7 and 8 put the contour's directions
+(a Fibonacci lattice on the sphere: no angle orders them) at their index m. `altitude.png`
+shows what a top view cannot: the altitudes against time.
+
 The sweep figure plots a metric of an aggregate table (one row per run; only rows with status
 `complete` count) against a swept parameter: a boolean metric as a rate with its 95% Wilson
 interval, a numeric one as a mean with its 95% t interval; runs whose swept value is null
@@ -33,8 +41,9 @@ interval, a numeric one as a mean with its 95% t interval; runs whose swept valu
 
 Drawn with matplotlib's object API (`Figure`, no pyplot): no display, no global state. Every file
 is written through a temporary file and `os.replace`. The figures themselves are in
-`pipelines.paper_figures`, `pipelines.cost_figures` and `pipelines.sweep_figure`, their shared
-drawing in `pipelines.drawing` and `pipelines.colour_scales`."""
+`pipelines.paper_figures`, `pipelines.cost_figures`, `pipelines.world_figures`,
+`pipelines.aerial_figures` and `pipelines.sweep_figure`, their shared drawing in
+`pipelines.drawing` and `pipelines.colour_scales`."""
 
 from __future__ import annotations
 
@@ -42,6 +51,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from pipelines.aerial_figures import aerial_figure_makers
 from pipelines.drawing import save
 from pipelines.paper_figures import figure_makers, skipped_figures
 from pipelines.read import LogError, each_run, read_run
@@ -55,7 +65,7 @@ def run_figures(path: str | Path) -> tuple[list[Path], str | None]:
     log = read_run(path)
     folder = log.path.parent / "figures"
     try:
-        makers = [*figure_makers(log), *world_figure_makers(log)]
+        makers = [*figure_makers(log), *world_figure_makers(log), *aerial_figure_makers(log)]
         written = []
         for name, make in makers:
             save(make(), folder / f"{name}.png")

@@ -6,7 +6,10 @@ Definitions (README, "Metrics"): a vehicle arrives at the first pose within the 
 its path length is the sum of its step lengths, its path ratio (arrived vehicles only) that over
 the straight line from the start to the edge of the goal's tolerance disc; separations are to the
 nearest other vehicle at each pose; clearances are distances to obstacle centres in units of their
-widths, each obstacle where it is at that pose (moving obstacles: `/world/obstacle_poses`).
+widths, each obstacle where it is at that pose (moving obstacles: `/world/obstacle_poses`). All
+are distances in the run's D dimensions (a 3-D run: the tolerance a ball, the obstacles balls);
+a heading change is the turn between two poses' headings (angles in the plane, the angle
+between unit vectors in 3-D).
 
 A vehicle is stuck (the potential field's local minimum) when it is away from its goal and got
 less than `stuck_progress` closer to it over the last `stuck_window` steps. Away: not arrived,

@@ -3,7 +3,9 @@ the maps (Figs. 2-6 and 9) here, the cost vectors per iteration (Figs. 7, 8) in
 `pipelines.cost_figures`.
 
 Maps are in workspace coordinates, y up, equal aspect. The goal function is recomputed from the
-metadata (`goal_cost`, `w_goal`, the goal point) on the obstacle map's grid.
+metadata (`goal_cost`, `w_goal`, the goal point) on the obstacle map's grid. In 3-D the maps of
+the troop (Figs. 2, 6 and 9) are top views (`pipelines.drawing.top`), those of a field (Figs. 3
+and 4) the horizontal slice at the obstacle map's height.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from pipelines.cost_figures import fig7_goal_vectors, fig8_composite
 from pipelines.drawing import (
     add_legend,
     arrivals,
+    backdrop,
     draw_contours,
     draw_goals,
     draw_journeys,
@@ -28,10 +31,15 @@ from pipelines.drawing import (
     grey_map_axes,
     legend_entry,
     map_axes,
+    map_slice,
     new_figure,
+    plane_extent,
+    top,
+    top_view,
     workspace_frame,
 )
-from pipelines.read import RunLog
+from pipelines.read import CONTOURS, RunLog
+from troop.log_contract import WORLD_MAP_HEIGHT
 
 MAP_LOG_FLOOR = 1e-4  # Fig. 3's log scale spans 4 decades below the highest peak
 
@@ -56,8 +64,11 @@ def fig2_start(log: RunLog) -> Figure:
         markeredgewidth=0.5 if m <= 20 else 0,
     )
     if m <= 10:
-        for i, (x, y) in enumerate(log.positions[0]):
-            ax.annotate(str(i), (x, y), xytext=(5, 5), textcoords="offset points", fontsize=8)
+        for i, start in enumerate(log.positions[0]):
+            label = str(i) if log.dims == 2 else f"{i}: z {start[2]:.1f}"
+            ax.annotate(
+                label, tuple(start[:2]), xytext=(5, 5), textcoords="offset points", fontsize=8
+            )
     draw_goals(ax, log)
     draw_obstacles(ax, log, ink="black")
     add_legend(fig, ax)
@@ -67,7 +78,7 @@ def fig2_start(log: RunLog) -> Figure:
 def sampled(log: RunLog) -> bool:
     """Whether the log's planner samples a contour: the paper's, whose goal function and cost
     vectors Figs. 4, 7 and 8 show (another planner's troop.world names its `decision`)."""
-    return "contour_angles" in log.world
+    return any(key in log.world for key in CONTOURS)
 
 
 def skipped_figures(log: RunLog) -> str | None:
@@ -101,7 +112,7 @@ def fig3_obstacles(log: RunLog) -> Figure:
         log.obstacle_map,
         label,
         "viridis",
-        f"Fig. 3: {function}",
+        map_slice(log, f"Fig. 3: {function}"),
         log_scale(log.obstacle_map, MAP_LOG_FLOOR),
     )
     draw_obstacles(ax, log, ink="white")
@@ -109,15 +120,23 @@ def fig3_obstacles(log: RunLog) -> Figure:
     return fig
 
 
-def goal_field(log: RunLog, goal: int) -> np.ndarray:
-    """w2 g over the cell centres of the obstacle map's grid (200 x 200 without a map)."""
+def grid_points(log: RunLog) -> np.ndarray:
+    """(rows, cols, D) the cell centres of the obstacle map's grid (200 x 200 without a map),
+    in 3-D at the height of its slice."""
     rows, cols = log.obstacle_map.shape if log.obstacle_map.size else (200, 200)
-    (x0, y0), (x1, y1) = log.world["workspace"]
+    x0, x1, y0, y1 = plane_extent(log)
     xs = x0 + (np.arange(cols) + 0.5) * (x1 - x0) / cols
     ys = y0 + (np.arange(rows) + 0.5) * (y1 - y0) / rows
-    gx, gy = np.meshgrid(xs, ys)
-    gx0, gy0 = log.world["goals"][goal]
-    squared = (gx - gx0) ** 2 + (gy - gy0) ** 2
+    coordinates = list(np.meshgrid(xs, ys))
+    if log.dims == 3:
+        coordinates.append(np.full_like(coordinates[0], log.world[WORLD_MAP_HEIGHT]))
+    return np.stack(coordinates, axis=-1)
+
+
+def goal_field(log: RunLog, goal: int) -> np.ndarray:
+    """(rows, cols) w2 g over the cell centres of the obstacle map's grid (`grid_points`)."""
+    offsets = grid_points(log) - log.points("goals")[goal]
+    squared = (offsets**2).sum(axis=-1)
     g = squared if log.world["goal_cost"] == "squared" else np.sqrt(squared)
     return log.world["w_goal"] * g
 
@@ -134,11 +153,11 @@ def fig4_goal(log: RunLog, goal: int) -> Figure:
         field,
         f"w$_2$ g (cost; w$_2$ = {w['w_goal']:g})",
         "cividis",
-        f"Figs. 4/5: goal function of goal {goal} at ({point}), {kind}",
+        map_slice(log, f"Figs. 4/5: goal function of goal {goal} at ({point}), {kind}"),
     )
     draw_contours(ax, log, field, "white")
     ax.plot(
-        *w["goals"][goal],
+        *top(log.points("goals")[goal]),
         "*",
         color="white",
         markeredgecolor="black",
@@ -163,7 +182,9 @@ def fig6_online(log: RunLog, panels: int = 4) -> Figure:
     rows = -(-len(poses) // cols)
     fig = new_figure((4.4 * cols + 0.4, 4.2 * rows + 1.4))
     m = log.n_vehicles
-    fig.suptitle(f"Fig. 6: online tracing of the paths of {m} vehicle{'s' * (m != 1)}")
+    fig.suptitle(
+        top_view(log, f"Fig. 6: online tracing of the paths of {m} vehicle{'s' * (m != 1)}")
+    )
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     arrived_at, edge = arrivals(log), 0.5 if m <= 20 else 0
     for ax, k in zip(axes, poses, strict=False):
@@ -192,7 +213,7 @@ def fig9_paths(log: RunLog) -> Figure:
     ax = grey_map_axes(
         fig, log, f"Fig. 9: final paths of {m} vehicle{'s' * (m != 1)} over {log.steps} steps"
     )
-    draw_contours(ax, log, log.obstacle_map, "0.3")
+    draw_contours(ax, log, backdrop(log), "0.3")
     draw_journeys(ax, log)
     draw_goals(ax, log)
     draw_obstacles(ax, log, ink="black")

@@ -10,6 +10,10 @@ up to its last intact chunk: it reads as incomplete, its reason `truncated at st
 steps)`. A log finished before its first pose raises `IncompleteLog` (the run is incomplete, but
 there is nothing to compute on).
 
+Points are D-dimensional, D the world's `dimensions` (absent: 2): positions (m, D), headings
+(m,) angles in the plane and (m, 3) unit vectors in 3-D, each the image of +x under its pose's
+quaternion (`quaternion_headings`).
+
     python -m pipelines.read RUN.mcap   # prints a short description of the log
 """
 
@@ -21,6 +25,7 @@ import sys
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
+from operator import attrgetter
 from pathlib import Path
 from typing import Any
 
@@ -46,12 +51,22 @@ from troop.log_contract import (
     TERMS,
     TIMING_FILE,
     WORLD,
+    WORLD_DIMENSIONS,
     WORLD_MOTION,
     WORLD_SENSING,
 )
 
 MAGIC = b"\x89MCAP0\r\n"
 READ_TOPICS = (POSES, COSTS, OBSTACLE_MAP, OBSTACLE_POSES, SENSING)
+CONTOURS = ("contour_angles", "contour_directions")  # troop.world's contour: 2-D, 3-D
+POSITION = ("position.x", "position.y", "position.z")
+ORIENTATION = ("orientation.x", "orientation.y", "orientation.z", "orientation.w")
+POSE_FIELDS = {  # what a pose is read from, per D: its position, then its heading's quaternion
+    2: (*POSITION[:2], *ORIENTATION[2:]),  # a yaw: x = y = 0, only z and w are read
+    3: (*POSITION, *ORIENTATION),
+}
+POSE_GETTERS = {d: attrgetter(*names) for d, names in POSE_FIELDS.items()}
+POINT_GETTERS = {d: attrgetter(*POSITION[:d]) for d in POSE_FIELDS}  # an obstacle's centre
 
 
 class LogError(Exception):
@@ -68,7 +83,8 @@ class IncompleteLog(LogError):
 
 @dataclass(frozen=True)
 class SensingLog:
-    """What the troop sensed at poses k = 0..K (`/vehicles/sensing`)."""
+    """What the troop sensed at poses k = 0..K (`/vehicles/sensing`): in the plane only (a
+    3-D run has full knowledge, and its log no sensing)."""
 
     in_range: np.ndarray  # (K+1, m, n) bool M_l (eq. 13): vehicle i senses obstacle j
     known: np.ndarray  # (K+1, m, n) bool: vehicle i plans with obstacle j
@@ -104,22 +120,31 @@ class LogHead:
         return self.status == COMPLETE
 
     @property
+    def dims(self) -> int:
+        """D: 2 in the plane, 3 for an aerial troop (troop.world `dimensions`; absent: 2)."""
+        return dimensions(self.world)
+
+    @property
     def targets(self) -> np.ndarray:
-        """(m, 2) each vehicle's own goal point."""
-        return np.asarray(self.world["vehicle_target"], dtype=float)
+        """(m, D) each vehicle's own goal point."""
+        return self.points("vehicle_target")
 
     def world_array(self, key: str) -> np.ndarray:
         return np.asarray(self.world[key], dtype=float)
+
+    def points(self, key: str) -> np.ndarray:
+        """(p, D) the points troop.world lists under `key` (obstacle_centres, goals...)."""
+        return self.world_array(key).reshape(-1, self.dims)
 
 
 @dataclass(frozen=True)
 class LoggedPose:
     """Pose k as logged: the vehicles' poses decoded, the other messages at pose k as they are."""
 
-    positions: np.ndarray  # (m, 2)
-    headings: np.ndarray  # (m,)
+    positions: np.ndarray  # (m, D)
+    headings: np.ndarray  # (m,) angles in the plane, (m, 3) unit vectors in 3-D
     costs: Any | None  # the troop.CostVectors message (None at the final pose)
-    centres: np.ndarray | None  # (n, 2) the obstacles' true centres (None: static obstacles)
+    centres: np.ndarray | None  # (n, D) the obstacles' true centres (None: static obstacles)
     sensing: Any | None  # the troop.Sensing message (None: full knowledge)
     grid: Any | None  # the foxglove.Grid of M_p (logged once, with pose 0)
 
@@ -128,13 +153,13 @@ class LoggedPose:
 class RunLog(LogHead):
     """A whole log in memory (`read_run`); `log_stream` reads one pose at a time instead."""
 
-    positions: np.ndarray  # (K+1, m, 2) poses k = 0..K
-    headings: np.ndarray  # (K+1, m)
+    positions: np.ndarray  # (K+1, m, D) poses k = 0..K
+    headings: np.ndarray  # (K+1, m) angles in the plane, (K+1, m, 3) unit vectors in 3-D
     cost_vehicles: np.ndarray  # (c,) the vehicles whose cost vectors are logged
     costs: dict[str, np.ndarray]  # goal/obstacle/neighbour/composite: (K, c, N) float32
     chosen: np.ndarray  # (K, c) chosen direction index
-    obstacle_map: np.ndarray  # (rows, cols) M_p, row 0 at the lowest y
-    obstacle_poses: np.ndarray | None = None  # (K+1, n, 2) true centres per pose; None: static
+    obstacle_map: np.ndarray  # (rows, cols) M_p, row 0 at the lowest y (3-D: a slice in z)
+    obstacle_poses: np.ndarray | None = None  # (K+1, n, D) true centres per pose; None: static
     sensing: SensingLog | None = None  # None: full knowledge
 
     @property
@@ -148,10 +173,10 @@ class RunLog(LogHead):
 
     @property
     def true_centres(self) -> np.ndarray:
-        """(K+1, n, 2) every obstacle's true centre at each pose (static: the same at each)."""
+        """(K+1, n, D) every obstacle's true centre at each pose (static: the same at each)."""
         if self.obstacle_poses is not None:
             return self.obstacle_poses
-        centres = self.world_array("obstacle_centres").reshape(-1, 2)
+        centres = self.points("obstacle_centres")
         return np.broadcast_to(centres, (len(self.positions), *centres.shape))
 
 
@@ -262,7 +287,7 @@ def logged_poses(head: LogHead, messages: Iterable[Stamped]) -> Iterator[LoggedP
     for found in by_pose(messages):
         if POSES not in found:
             continue  # only at the end of a log cut short: the messages before a lost pose
-        positions, headings = pose_array(found[POSES])
+        positions, headings = pose_array(found[POSES], head.dims)
         yield LoggedPose(
             positions,
             headings,
@@ -303,12 +328,12 @@ def per_pose(head: LogHead, found: dict[str, Any], topic: str, logged: bool, k: 
 
 
 def centres(head: LogHead, found: dict[str, Any], k: int) -> np.ndarray | None:
-    """(n, 2) the obstacles' true centres at pose k, when they move (None when static)."""
+    """(n, D) the obstacles' true centres at pose k, when they move (None when static)."""
     message = per_pose(head, found, OBSTACLE_POSES, WORLD_MOTION in head.world, k)
     if message is None:
         return None
-    points = [(p.position.x, p.position.y) for p in message.poses]
-    return np.array(points, dtype=float).reshape(len(head.world["obstacle_weights"]), 2)
+    points = list(map(POINT_GETTERS[head.dims], message.poses))
+    return np.array(points, dtype=float).reshape(len(head.world["obstacle_weights"]), head.dims)
 
 
 def run_log(head: LogHead, poses: list[LoggedPose]) -> RunLog:
@@ -448,12 +473,28 @@ def salvaged(
     return log_head(path, found.decoded_metadata(), status), messages()
 
 
-def pose_array(message: Any) -> tuple[np.ndarray, np.ndarray]:
-    """A PosesInFrame message -> (m, 2) positions and (m,) headings."""
-    flat = np.array(
-        [(p.position.x, p.position.y, p.orientation.z, p.orientation.w) for p in message.poses]
-    ).reshape(-1, 4)
-    return flat[:, :2], 2.0 * np.arctan2(flat[:, 2], flat[:, 3])
+def dimensions(world: dict[str, Any]) -> int:
+    """D of a log's troop.world metadata: its `dimensions`, absent in the plane (2)."""
+    return int(world.get(WORLD_DIMENSIONS, 2))
+
+
+def pose_array(message: Any, dims: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """A PosesInFrame message of a D-dimensional run -> (m, D) positions and the headings its
+    quaternions turn +x onto (`quaternion_headings`): (m,) angles in the plane, (m, 3) unit
+    vectors in 3-D. One attribute getter per pose, of only the fields D needs."""
+    width = len(POSE_FIELDS[dims])
+    flat = np.array(list(map(POSE_GETTERS[dims], message.poses)), dtype=float).reshape(-1, width)
+    return flat[:, :dims], quaternion_headings(flat[:, dims:])
+
+
+def quaternion_headings(quaternions: np.ndarray) -> np.ndarray:
+    """What a pose's orientation turns the +x axis onto. (m, 2) columns (z, w) of a yaw (x = y
+    = 0, the plane) -> (m,) angles 2 atan2(z, w); (m, 4) columns (x, y, z, w) -> (m, 3) unit
+    vectors u = R(q) e_x = (1 - 2 (y^2 + z^2), 2 (x y + w z), 2 (x z - w y))."""
+    if quaternions.shape[1] == 2:
+        return 2.0 * np.arctan2(quaternions[:, 0], quaternions[:, 1])
+    x, y, z, w = quaternions.T
+    return np.stack([1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)], 1)
 
 
 def cost_arrays(
@@ -479,10 +520,11 @@ def cost_arrays(
 
 
 def decision_width(world: dict[str, Any]) -> int:
-    """L: the entries of each logged term vector (troop.world `decision`, else the contour)."""
+    """L: the entries of each logged term vector (troop.world `decision`, else the contour's
+    directions: `contour_angles` in the plane, `contour_directions` in 3-D)."""
     if "decision" in world:
         return len(world["decision"]["entries"])
-    return len(world["contour_angles"])
+    return len(next(world[key] for key in CONTOURS if key in world))
 
 
 def unpacked(data: bytes, m: int, n: int) -> np.ndarray:
@@ -540,9 +582,10 @@ def each_run(stage: str, paths: list[Path], work: Callable[[Path], str]) -> int:
 
 def describe(path: Path) -> str:
     log = read_run(path)
+    space = "" if log.dims == 2 else f", in {log.dims}-D"
     return (
         f"{log.path}: {log.status} ({log.reason}), {log.steps} steps, {log.n_vehicles} "
-        f"vehicles, cost vectors of {len(log.cost_vehicles)}"
+        f"vehicles{space}, cost vectors of {len(log.cost_vehicles)}"
     )
 
 

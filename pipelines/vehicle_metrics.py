@@ -30,7 +30,7 @@ class StuckRule:
 
 
 def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
-    """(m, 2) -> (m,) distance to the nearest other vehicle (inf for a lone one)."""
+    """(m, D) -> (m,) distance to the nearest other vehicle (inf for a lone one)."""
     if len(positions) < 2:
         return np.full(len(positions), np.inf)
     # asarray: no copy of the (m, 2) distances, only their type (a query of many points)
@@ -38,7 +38,7 @@ def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
 
 
 def clearance(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """(m, 2) positions, (n, 2) centres -> (m,) distance to the nearest obstacle centre in its
+    """(m, D) positions, (n, D) centres -> (m,) distance to the nearest obstacle centre in its
     widths v_i, in blocks of vehicles (never all (m, n) gaps of a large troop at once)."""
     if len(centres) == 0:
         return np.full(len(positions), np.inf)
@@ -49,6 +49,16 @@ def clearance(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) ->
             for i in range(0, len(positions), block)
         ]
     )
+
+
+def heading_change(previous: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """(m,) |turn| between two poses' headings, in [0, pi]: (m,) angles, wrapped across the
+    +-pi seam; (m, 3) unit vectors, the angle between them (atan2 of |a x b| and a . b, exact
+    near 0 and pi where arccos of the dot product is not)."""
+    if current.ndim == 1:
+        return np.abs(np.angle(np.exp(1j * (current - previous))))
+    sine = np.linalg.norm(np.cross(previous, current), axis=-1)
+    return np.arctan2(sine, np.einsum("ij,ij->i", previous, current))
 
 
 def step_reach(head: LogHead) -> np.ndarray:
@@ -68,7 +78,7 @@ class VehicleTally:
         self.targets = head.targets
         self.tolerance = w["goal_tolerance"]
         self.widths = head.world_array("obstacle_widths")
-        self.static_centres = head.world_array("obstacle_centres").reshape(-1, 2)
+        self.static_centres = head.points("obstacle_centres")  # (n, D)
         self.reach = None if self.tolerance is not None else step_reach(head)
         self.window: deque[np.ndarray] = deque(maxlen=rule.window + 1)  # the last distances
         self.poses = 0
@@ -96,8 +106,8 @@ class VehicleTally:
             self.start = distance
         else:
             self.path += np.linalg.norm(p - self.previous.positions, axis=-1)
-            turn = np.abs(np.angle(np.exp(1j * (pose.headings - self.previous.headings))))
-            self.turn += np.where(self.arrival < 0, turn, 0.0)  # wrapped to [0, pi]
+            turn = heading_change(self.previous.headings, pose.headings)
+            self.turn += np.where(self.arrival < 0, turn, 0.0)
             self.incomplete += self.unplanned
         if self.tolerance is not None:
             self.arrival[(distance <= self.tolerance) & (self.arrival < 0)] = k

@@ -8,7 +8,8 @@ holds their data:
   vehicle that sensed it; its core drawn by what the troop knew at the end (known, sensed but
   forgotten, never sensed).
 
-Maps are in workspace coordinates, y up, equal aspect, drawn with `pipelines.drawing`.
+Maps are in workspace coordinates, y up, equal aspect (in 3-D top views), drawn with
+`pipelines.drawing`.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ from pipelines.drawing import (
     map_axes,
     new_figure,
     polylines,
+    top,
+    top_view,
 )
 from pipelines.read import RunLog, SensingLog
 
@@ -59,15 +62,17 @@ def world_tracks(log: RunLog) -> Figure:
         f"Paths among moving obstacles ({motion.get('kind', 'moving')}), k = 0..{log.steps}, "
         f"cores at k = {log.steps}"
     )
-    ax = map_axes(fig, log, np.zeros((0, 0)), "", "Greys", title)
-    ax.plot(*polylines(tracks).T, color=TRACK_INK, linewidth=1.0, label="obstacle track")
-    ax.plot(*tracks[0].T, "o", color=TRACK_INK, markersize=4, markerfacecolor="none", ls="none")
+    ax = map_axes(fig, log, np.zeros((0, 0)), "", "Greys", top_view(log, title))
+    ax.plot(*polylines(top(tracks)).T, color=TRACK_INK, linewidth=1.0, label="obstacle track")
+    ax.plot(
+        *top(tracks[0]).T, "o", color=TRACK_INK, markersize=4, markerfacecolor="none", ls="none"
+    )
     legend_entry(ax, "obstacle at k = 0", marker="o", color=TRACK_INK, markerfacecolor="none")
     draw_journeys(ax, log)
     tick = tick_steps(log.steps)
     ticks = np.arange(tick, log.steps + 1, tick)
     for points in (tracks[ticks], log.positions[ticks]):
-        ax.plot(*points.reshape(-1, 2).T, ".", color="black", markersize=3, ls="none")
+        ax.plot(*top(points).reshape(-1, 2).T, ".", color="black", markersize=3, ls="none")
     legend_entry(ax, f"every {tick} steps", marker=".", color="black")
     draw_goals(ax, log)
     draw_obstacles(ax, log, ink=TRACK_INK, centres=tracks[-1])
@@ -106,11 +111,11 @@ def world_discovery(log: RunLog) -> Figure:
     if log.obstacle_poses is None:
         ax = grey_map_axes(fig, log, title)
     else:  # the logged map is the obstacles' at pose 0 only
-        ax = map_axes(fig, log, np.zeros((0, 0)), "", "Greys", title)
+        ax = map_axes(fig, log, np.zeros((0, 0)), "", "Greys", top_view(log, title))
     draw_journeys(ax, log)
     draw_goals(ax, log)
     at = np.where(first >= 0, first, log.steps)  # never sensed: drawn where it ends
-    centres = log.true_centres[at, np.arange(len(at))]  # (n, 2)
+    centres = top(log.true_centres[at, np.arange(len(at))])  # (n, 2), from above in 3-D
     widths, core = log.world_array("obstacle_widths"), log.world["core_radius"]
     group = np.asarray(log.world["vehicle_group"])
     for j, state in enumerate(obstacle_states(log.sensing, first)):
@@ -129,7 +134,7 @@ def world_discovery(log: RunLog) -> Figure:
             bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
         )
         if first[j] >= 0:
-            seer = log.positions[first[j], finder[j]]
+            seer = top(log.positions[first[j], finder[j]])
             colour = group_colour(int(group[finder[j]]))
             ax.plot(*np.stack([seer, centres[j]]).T, ":", color=colour, linewidth=1.0)
             ax.plot(*seer, "s", color=colour, markersize=4, markeredgecolor="black")

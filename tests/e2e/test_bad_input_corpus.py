@@ -120,6 +120,36 @@ CORPUS = [
     bad("goals-short", "scenario.vehicle_goal=[0,0,1]", "scenario.vehicle_goal"),
     bad("goal-index", "scenario.vehicle_goal=[0,0,1,5]", "scenario.vehicle_goal[3]"),
     bad("layout-listed", "scenario.layout.n_vehicles=5", "scenario.layout.n_vehicles"),
+    # 3-D (scenario.dimensions=3, scenario=aerial): points of three numbers, 2-D-only parts refused
+    bad("dimensions", "scenario.dimensions=4", "scenario.dimensions", "one of 2, 3"),
+    bad("box-mixed", "scenario.workspace.upper=[15,15,15]", "scenario.workspace.upper", "as many"),
+    bad(
+        "start-3d-in-plane",
+        "scenario.starts=[[0,0,1],[1,1],[2,2],[3,3]]",
+        "scenario.starts[0]",
+        "[x, y] (scenario.dimensions=2)",
+    ),
+    bad(
+        "start-2d-in-space",
+        ("scenario=aerial", "scenario.starts=[[0,0],[1,1,1],[2,2,2],[3,3,3]]"),
+        "scenario.starts[0]",
+        "[x, y, z]",
+    ),
+    bad(
+        "region-2d-in-space",
+        ("scenario=aerial", "scenario.obstacles.region={lower:[0,0],upper:[1,1]}"),
+        "scenario.obstacles.region.lower",
+    ),
+    bad("3d-khatib", ("scenario=aerial", "planner=khatib"), "planner", "2-D only"),
+    bad("3d-orca", ("scenario=aerial", "planner=orca"), "planner", "2-D only"),
+    bad(
+        "3d-random-walk",
+        ("scenario=aerial", "planner/escape=random_walk"),
+        "planner.escape.strategy",
+        "2-D only",
+    ),
+    bad("3d-sensing", ("scenario=aerial", "sensing=local"), "sensing", "2-D only"),
+    bad("3d-layout", ("scenario=aerial", "scenario.layout.n_vehicles=8"), "scenario.layout", "2-D"),
     bad("obstacles-neg", "scenario.obstacles.count=-1", "scenario.obstacles.count"),
     bad(
         "no-room",

@@ -7,18 +7,17 @@ from __future__ import annotations
 import os
 import re
 import signal
-import socket
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
 import rerun as rr
-from support.cli import Cli, Run, assert_ok, output, rerun, rerun_cli, troop
+from support.cli import Cli, Run, assert_ok, output, rerun, troop
 from support.mcap_log import TOPICS, read_log
 from support.rrd import read_points
 from support.sockets import listeners_on, owners
+from support.viewer import free_port, headless_viewer, views_drawn_at, vulkan_driver_installed
 
 
 def recording_id(rrd: Path) -> str:
@@ -75,88 +74,43 @@ def two_groups(tmp_path_factory: pytest.TempPathFactory) -> Run:
     return run
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
-
-
-def settled_views(viewer: Any, timeout: float = 20.0) -> list[Any]:
-    """The views once loading is over and they have drawn a few frames."""
-    deadline = time.monotonic() + timeout
-    while True:
-        state = viewer.get_state()
-        if state.views and not state.loading:
-            break
-        assert time.monotonic() < deadline, "the viewer did not finish loading"
-        time.sleep(0.2)
-    time.sleep(1.0)  # reports appear once a view has drawn
-    views: list[Any] = viewer.get_state().views
-    return views
-
-
-def vulkan_driver_installed() -> bool:
-    folders = (Path("/usr/share/vulkan/icd.d"), Path("/etc/vulkan/icd.d"))
-    return any(any(folder.glob("*.json")) for folder in folders if folder.is_dir())
-
-
 def test_the_viewer_draws_every_view_without_a_problem_and_takes_a_live_stream(
     two_groups: Run, cli: Cli, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from rerun.experimental import ViewerClient
-
-    if not vulkan_driver_installed() and os.environ.get("CI") != "true":
-        pytest.skip("needs a Vulkan driver: apt-get install mesa-vulkan-drivers (CI installs it)")
-
     path = two_groups.folder / "run.rrd"
     steps = two_groups.log().status["steps"]
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
-    spawned = ViewerClient.spawn(
-        headless=True,
-        port=free_port(),
-        hide_welcome_screen=True,
-        executable_path=rerun_cli(),
-    )
-    with spawned as viewer:
-        try:
-            viewer.open(str(path.resolve()))
-            for step in (0, 100, steps):
-                viewer.set_time("step", sequence=step, play_state="paused")
-                views = settled_views(viewer)
-                problems = {v.name: v.reports for v in views if v.reports}
-                assert not problems, f"at step {step}: {problems}"
-            names = {v.name for v in views}
-            assert {"Troop on the obstacle map M_p", "Smallest separation", "Arrivals"} <= names
-            assert {"goal", "obstacle", "neighbour", "composite"} <= names
-            assert "Vehicle 3: chosen direction" in names
-            shot = tmp_path / "shot.png"
-            viewer.save_screenshot(str(shot))
-            assert shot.stat().st_size > 10_000
+    with headless_viewer(tmp_path, monkeypatch) as viewer:
+        viewer.open(str(path.resolve()))
+        views = views_drawn_at(viewer, (0, 100, steps))
+        names = {v.name for v in views}
+        assert {"Troop on the obstacle map M_p", "Smallest separation", "Arrivals"} <= names
+        assert {"goal", "obstacle", "neighbour", "composite"} <= names
+        assert "Vehicle 3: chosen direction" in names
+        shot = tmp_path / "shot.png"
+        viewer.save_screenshot(str(shot))
+        assert shot.stat().st_size > 10_000
 
-            # a second run of the CLI streams live to this viewer (and keeps its files)
-            live = cli(
-                "seed=5",
-                "scenario.max_steps=15",
-                "record.viewer=connect",
-                f"record.viewer_url='{viewer.url}'",
-            )
-            assert_ok(live)
-            assert read_log(cli.run_dir / "run.mcap").config["record"]["viewer"] == "connect"
-            live_id = recording_id(cli.run_dir / "run.rrd")
-            assert live_id != recording_id(path)
-            deadline = time.monotonic() + 20
-            while True:
-                ranges = {
-                    r.store_id.split(":")[-1]: {t.name: t.end for t in r.timelines}
-                    for r in viewer.get_state().recordings
-                }
-                if ranges.get(live_id, {}).get("step") == 15:
-                    break
-                assert time.monotonic() < deadline, f"the live run did not arrive: {ranges}"
-                time.sleep(0.2)
-        finally:
-            viewer.quit()
+        # a second run of the CLI streams live to this viewer (and keeps its files)
+        live = cli(
+            "seed=5",
+            "scenario.max_steps=15",
+            "record.viewer=connect",
+            f"record.viewer_url='{viewer.url}'",
+        )
+        assert_ok(live)
+        assert read_log(cli.run_dir / "run.mcap").config["record"]["viewer"] == "connect"
+        live_id = recording_id(cli.run_dir / "run.rrd")
+        assert live_id != recording_id(path)
+        deadline = time.monotonic() + 20
+        while True:
+            ranges = {
+                r.store_id.split(":")[-1]: {t.name: t.end for t in r.timelines}
+                for r in viewer.get_state().recordings
+            }
+            if ranges.get(live_id, {}).get("step") == 15:
+                break
+            assert time.monotonic() < deadline, f"the live run did not arrive: {ranges}"
+            time.sleep(0.2)
 
 
 def test_the_viewer_draws_the_known_map_and_moving_obstacles_without_a_problem(
@@ -164,29 +118,14 @@ def test_the_viewer_draws_the_known_map_and_moving_obstacles_without_a_problem(
 ) -> None:
     """scenario=unknown with moving obstacles: both map views side by side, every view drawn
     without a report at the first, a middle and the last step."""
-    from rerun.experimental import ViewerClient
-
-    if not vulkan_driver_installed() and os.environ.get("CI") != "true":
-        pytest.skip("needs a Vulkan driver: apt-get install mesa-vulkan-drivers (CI installs it)")
     moving = "scenario.obstacles.motion=constant_velocity"
     assert_ok(cli("scenario=unknown", moving, "seed=3", "scenario.max_steps=40"))
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
-    spawned = ViewerClient.spawn(
-        headless=True, port=free_port(), hide_welcome_screen=True, executable_path=rerun_cli()
-    )
-    with spawned as viewer:
-        try:
-            viewer.open(str((cli.run_dir / "run.rrd").resolve()))
-            for step in (0, 20, 40):
-                viewer.set_time("step", sequence=step, play_state="paused")
-                views = settled_views(viewer)
-                problems = {v.name: v.reports for v in views if v.reports}
-                assert not problems, f"at step {step}: {problems}"
-            names = {v.name for v in views}
-            assert "Troop on the obstacle map M_p" in names
-            assert "What the troop knows: M_p of the sensed obstacles" in names
-        finally:
-            viewer.quit()
+    with headless_viewer(tmp_path, monkeypatch) as viewer:
+        viewer.open(str((cli.run_dir / "run.rrd").resolve()))
+        views = views_drawn_at(viewer, (0, 20, 40))
+        names = {v.name for v in views}
+        assert "Troop on the obstacle map M_p" in names
+        assert "What the troop knows: M_p of the sensed obstacles" in names
 
 
 def test_a_spawned_viewer_listens_on_this_machine_only(

@@ -1,5 +1,9 @@
 """Hand-made scenarios and run logs: known poses written with the project's own MCAP recorder
-(`troop.record.mcap.recorder.McapRecorder`), for tests whose answers are worked out by hand."""
+(`troop.record.mcap.recorder.McapRecorder`), for tests whose answers are worked out by hand.
+
+In the plane (points [x, y]) or in 3-D (points [x, y, z]: the scenario's D is its starts'; a 3-D
+log has the contour's `contour_directions`, the map's slice at mid-height and unit-vector
+headings, as a `scenario.dimensions: 3` run has)."""
 
 from __future__ import annotations
 
@@ -20,11 +24,12 @@ from troop.config.schema import (
 )
 from troop.core.motion import ObstacleTrack
 from troop.core.planners.base import Contour, CostTerms
+from troop.core.planners.contour import contour_metadata
 from troop.core.scenario import Scenario
 from troop.core.sensing import Perception, RangeSensing
-from troop.core.space import contour_angles
+from troop.core.space import contour_headings
 from troop.core.state import StepRecord, TroopState
-from troop.core.world import Obstacles, Workspace, World, map_grid, obstacle_map
+from troop.core.world import Obstacles, Workspace, World, map_grid, map_height, obstacle_map
 from troop.log_contract import LOG_FILE
 from troop.record.mcap.recorder import McapRecorder
 from troop.record.recorder import ObstacleMap, RunHeader, RunOutcome
@@ -47,17 +52,19 @@ CONFIG: dict[str, Any] = {  # the resolved config they log (what world_metadata 
     },
 }
 NO_OBSTACLES = Obstacles(np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+NO_OBSTACLES_3D = Obstacles(np.zeros((0, 3)), np.zeros(0), np.zeros(0))
 FULL_KNOWLEDGE = SensingConfig(None, SensingMemory.shared, None, 0.0, 2.0)
 WORKSPACE = Workspace(np.array([-20.0, -20.0]), np.array([20.0, 20.0]))
+WORKSPACE_3D = Workspace(np.full(3, -20.0), np.full(3, 20.0))  # its map's slice at z = 0
 
 
 def hand_scenario(starts: np.ndarray, targets: np.ndarray, obstacles: Obstacles) -> Scenario:
     """Vehicle i heads for its own goal targets[i] (group i); unit steps, tolerance 0.5,
-    radius 0.25, safe distance 0.8, core 1 width, in the box [-20, 20]^2."""
+    radius 0.25, safe distance 0.8, core 1 width, in the box [-20, 20]^D (D: the starts')."""
     m = len(starts)
     return Scenario(
         name="hand",
-        world=World(WORKSPACE, obstacles),
+        world=World(WORKSPACE if starts.shape[1] == 2 else WORKSPACE_3D, obstacles),
         goals=targets.copy(),
         starts=starts,
         targets=targets,
@@ -97,7 +104,8 @@ def hand_header(
     recording_id: str = "hand",
     sensing: SensingConfig | None = None,
 ) -> RunHeader:
-    """The header of a hand-made run: every vehicle's costs, M_p (sum) on a map_cells grid."""
+    """The header of a hand-made run: every vehicle's costs, M_p (sum) on a map_cells grid (in
+    3-D its slice at mid-height), the contour of N angles (3-D: N lattice directions)."""
     planner = config["planner"]
     workspace = scenario.world.workspace
     points, size = map_grid(workspace, map_cells)
@@ -105,18 +113,22 @@ def hand_header(
     def field_of(obstacles: Obstacles) -> np.ndarray:
         return obstacle_map(points, obstacles, ObstacleCombine.sum).astype(np.float32)
 
-    angles = contour_angles(planner["n_directions"])
+    contour = Contour(
+        contour_headings(planner["n_directions"], scenario.dims), planner["contour_radius"]
+    )
     keys = ("contour_radius", "w_obstacle", "obstacle_combine", "obstacle_cutoff", "w_goal")
     keys += ("goal_cost", "w_neighbour", "neighbour_width", "neighbour_cutoff")
     return RunHeader(
         scenario=scenario,
-        contour=Contour(angles, planner["contour_radius"]),
+        contour=contour,
         planner_metadata={
-            "contour_angles": angles.tolist(),
+            **contour_metadata(contour),
             **{key: planner[key] for key in keys},
             "neighbour_prediction": "last position plus last displacement",
         },
-        obstacle_map=ObstacleMap(field_of(scenario.world.obstacles), workspace.lower, size),
+        obstacle_map=ObstacleMap(
+            field_of(scenario.world.obstacles), workspace.lower[:2], size, map_height(workspace)
+        ),
         config=config,
         cost_vehicles=np.arange(scenario.n_vehicles),
         recording_id=recording_id,
@@ -133,12 +145,14 @@ def step_record(
     obstacles: Obstacles | None = None,
     perception: Perception | None = None,
 ) -> StepRecord:
-    """Pose k of a hand-made run: nobody has arrived (as far as the recorder is told)."""
+    """Pose k of a hand-made run: nobody has arrived (as far as the recorder is told). Headings
+    default to theta = 0 in the plane, +x in 3-D."""
     m = len(positions)
+    ahead = np.zeros(m) if positions.shape[1] == 2 else np.tile([1.0, 0.0, 0.0], (m, 1))
     state = TroopState(
         positions=positions,
         displacement=np.zeros_like(positions),
-        headings=np.zeros(m) if headings is None else headings,
+        headings=ahead if headings is None else headings,
         arrived=np.zeros(m, dtype=bool),
         arrival_step=np.full(m, -1),
     )
@@ -156,11 +170,12 @@ def write_log(
     map_cells: int = 8,
     sensing: SensingConfig | None = None,
 ) -> Path:
-    """Write (K+1, m, 2) `poses` (and (K+1, m) `headings`) as `folder`/run.mcap; the costs of
-    every step are composite = m_index, split 0.5 / 0.25 / 0.25 into the three terms (so the
-    chosen direction is 0). With `overrides`, also the sweep job's .hydra/overrides.yaml. The
-    obstacles of each pose are the scenario's (`moving`); with `sensing`, what the troop senses
-    of them at the poses (troop.core.sensing, its noise drawn from seed 0)."""
+    """Write (K+1, m, D) `poses` (and headings: (K+1, m) angles in the plane, (K+1, m, 3) unit
+    vectors in 3-D) as `folder`/run.mcap; the costs of every step are composite = m_index,
+    split 0.5 / 0.25 / 0.25 into the three terms (so the chosen direction is 0). With
+    `overrides`, also the sweep job's .hydra/overrides.yaml. The obstacles of each pose are the
+    scenario's (`moving`); with `sensing`, what the troop senses of them at the poses
+    (troop.core.sensing, its noise drawn from seed 0)."""
     folder.mkdir(parents=True, exist_ok=True)
     m = poses.shape[1]
     config = config or CONFIG

@@ -63,6 +63,27 @@ class Log:
             [[(p.position.x, p.position.y) for p in m.decoded.poses] for m in self.poses]
         )
 
+    def points(self) -> np.ndarray:
+        """(K+1, m, 3) logged positions with their z."""
+        return np.array(
+            [
+                [(p.position.x, p.position.y, p.position.z) for p in m.decoded.poses]
+                for m in self.poses
+            ]
+        )
+
+    def quaternions(self) -> np.ndarray:
+        """(K+1, m, 4) logged orientations (x, y, z, w)."""
+        return np.array(
+            [
+                [
+                    (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)
+                    for p in m.decoded.poses
+                ]
+                for m in self.poses
+            ]
+        )
+
     def headings(self) -> np.ndarray:
         """(K+1, m) headings from the logged quaternions about z."""
         return np.array(

@@ -61,3 +61,22 @@ def verify(path: Path) -> None:
     """`rerun rrd verify`: the file is a valid recording."""
     done = rerun("rrd", "verify", path, timeout=60)
     assert done.returncode == 0, done.stderr
+
+
+def blueprint_parts(path: Path) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
+    """The default blueprint stored in `path`: views and containers by id ("view/<uuid>",
+    "container/<uuid>"), each the union of its rows (class_identifier, display_name,
+    space_origin; container_kind, contents)."""
+    reader = rr.chunk.RrdReader(path)
+    (store,) = reader.blueprints()
+    parts: dict[str, dict[str, Any]] = {}
+    for chunk in reader.stream(store=store).to_chunks():
+        kind, _, rest = chunk.entity_path.strip("/").partition("/")
+        if kind not in ("view", "container") or "/" in rest:
+            continue
+        for row in chunk.to_record_batch().to_pylist():
+            fields = {k.split(":")[-1]: v for k, v in row.items() if ":" in k and v is not None}
+            parts.setdefault(f"{kind}/{rest}", {}).update(fields)
+    views = {key: part for key, part in parts.items() if key.startswith("view/")}
+    containers = {key: part for key, part in parts.items() if key.startswith("container/")}
+    return views, containers

@@ -197,6 +197,9 @@ class BoxConfig:
     upper: list[float] = field(metadata=rules(point))  # [xmax, ymax]
 
     def check(self, key: str) -> None:
+        if len(self.lower) != len(self.upper):
+            expected = f"as many coordinates as {key}.lower={list(self.lower)}"
+            raise ConfigError(f"{key}.upper", expected, self.upper)
         if not all(lo < hi for lo, hi in zip(self.lower, self.upper, strict=True)):
             raise ConfigError(f"{key}.upper", f"above {key}.lower={list(self.lower)}", self.upper)
 
@@ -337,19 +340,23 @@ class ScenarioConfig:
         d = self.dimensions
         if d != 2 and self.layout.n_vehicles > 0:
             raise ConfigError(
-                f"{key}.layout.n_vehicles", "0 in 3-D (generated layouts are 2-D only)", d
+                f"{key}.layout.n_vehicles",
+                "0 in 3-D (generated layouts are 2-D only)",
+                self.layout.n_vehicles,
             )
-        points = [("workspace.lower", self.workspace and self.workspace.lower)]
-        points += [("workspace.upper", self.workspace and self.workspace.upper)]
-        region = self.obstacles.region
-        points += [("obstacles.region.lower", region and region.lower)]
-        points += [("obstacles.region.upper", region and region.upper)]
+        points: list[tuple[str, list[Any]]] = []
+        for name, box in (
+            ("workspace", self.workspace),
+            ("obstacles.region", self.obstacles.region),
+        ):
+            if box is not None:
+                points += [(f"{name}.lower", box.lower), (f"{name}.upper", box.upper)]
         points += [(f"starts[{i}]", p) for i, p in enumerate(self.starts)]
         points += [(f"goals[{i}]", p) for i, p in enumerate(self.goals)]
         fixed = enumerate(self.obstacles.fixed)
         points += [(f"obstacles.fixed[{i}].centre", o.centre) for i, o in fixed]
         for name, values in points:
-            if values is not None and len(values) != d:
+            if len(values) != d:
                 shape = "[x, y]" if d == 2 else "[x, y, z]"
                 raise ConfigError(
                     f"{key}.{name}", f"a point {shape} (scenario.dimensions={d})", list(values)
@@ -443,11 +450,13 @@ def check_space(config: Config) -> None:
             "none or virtual_obstacle in 3-D (random_walk is 2-D only)",
             planner.escape.strategy.value,
         )
-    if not config.sensing.full:
+    sensing = config.sensing
+    if not sensing.full:
         raise ConfigError(
             "sensing",
-            "full in 3-D (range-limited or noisy sensing is 2-D only)",
-            "range/neighbour_range/position_noise set",
+            "sensing=full in 3-D (range-limited or noisy sensing is 2-D only)",
+            f"range={sensing.range}, neighbour_range={sensing.neighbour_range}, "
+            f"position_noise={sensing.position_noise}",
         )
 
 

@@ -113,7 +113,7 @@ def test_trajectory_is_the_simulated_run_of_the_config(
     assert tally.steps == expected_tally.steps == 25
 
 
-@pytest.mark.parametrize("name", ["two_groups", "unknown", "moving"])
+@pytest.mark.parametrize("name", ["two_groups", "unknown", "moving", "aerial"])
 def test_the_tuned_scenarios_succeed_on_at_least_19_of_20_seeds(
     compose_config: Callable[..., Config], name: str
 ) -> None:

@@ -114,6 +114,12 @@ def point_pose(point: np.ndarray) -> Pose:
     return flat_pose(*(float(v) for v in point))
 
 
+def map_pose(obstacle_map: ObstacleMap) -> Pose:
+    """The grid's origin: the workspace's lowest x and y, at the slice's height in 3-D."""
+    x, y = obstacle_map.lower
+    return flat_pose(x, y, obstacle_map.height or 0.0)
+
+
 def grid(stamp: Timestamp, obstacle_map: ObstacleMap) -> Grid:
     """foxglove.Grid of M_p: one FLOAT32 field, row 0 at the lowest y (in 3-D the slice at
     the map's height, which the grid's pose carries as its z)."""
@@ -122,7 +128,7 @@ def grid(stamp: Timestamp, obstacle_map: ObstacleMap) -> Grid:
     return Grid(
         timestamp=stamp,
         frame_id=FRAME,
-        pose=flat_pose(*obstacle_map.lower, obstacle_map.height or 0.0),
+        pose=map_pose(obstacle_map),
         column_count=columns,
         cell_size=Vector2(x=obstacle_map.cell_size[0], y=obstacle_map.cell_size[1]),
         row_stride=columns * 4,
@@ -180,17 +186,20 @@ POSE_LAYOUT = wire.layout(  # a foxglove.Pose entry of PosesInFrame.poses (field
 def orientations(headings: np.ndarray) -> tuple[np.ndarray, ...]:
     """Quaternion columns (x, y, z, w) turning the +x axis onto each heading: (m,) angles (a
     yaw) or (m, 3) unit vectors u (the rotation by the half-way vector h = (x + u) / |x + u|:
-    w = h_x, (x, y, z) = x cross h = (0, -h_z, h_y); u = -x turns by pi about z)."""
+    w = h_x, (x, y, z) = x cross h = (0, -h_z, h_y); u = -x turns by pi about z). 1 + u_x is
+    taken as (u_y^2 + u_z^2) / (1 - u_x) where u_x < 0, free of cancellation near -x."""
     zeros = np.zeros(len(headings))
     if headings.ndim == 1:
         half = 0.5 * headings
         return zeros, zeros, np.sin(half), np.cos(half)
-    halfway = headings + np.array([1.0, 0.0, 0.0])
-    norms = np.linalg.norm(halfway, axis=1)
-    back = norms < 1e-12  # u = -x: h = +y
-    halfway = halfway / np.where(back, 1.0, norms)[:, None]
-    halfway[back] = [0.0, 1.0, 0.0]
-    return zeros, -halfway[:, 2], halfway[:, 1], halfway[:, 0]
+    ux, across = headings[:, 0], headings[:, 1:]
+    sideways = np.einsum("ij,ij->i", across, across)
+    ahead = np.where(ux < 0.0, sideways / (1.0 - np.minimum(ux, 0.0)), 1.0 + ux)  # 1 + u_x
+    norms = np.sqrt(ahead * ahead + sideways)
+    back = norms == 0.0  # u = -x exactly: h = +y
+    scale = 1.0 / np.where(back, 1.0, norms)
+    hx, hy, hz = ahead * scale, across[:, 0] * scale, across[:, 1] * scale
+    return zeros, -hz, np.where(back, 1.0, hy), hx
 
 
 def poses_in_frame(stamp: Timestamp, positions: np.ndarray, headings: np.ndarray) -> bytes:

@@ -1,6 +1,6 @@
 """Arrow columns that `rerun-sdk` 0.41 has no batch constructor for (the code tied to its
-Arrow types): bar-chart tensors per row, two-point line strips (trails), and columns of ready
-arrays."""
+Arrow types): bar-chart tensors per row, two-point line strips (trails, in 2-D or 3-D), and
+columns of ready arrays."""
 
 from __future__ import annotations
 
@@ -9,7 +9,14 @@ import pyarrow as pa
 import rerun as rr
 
 TENSOR_TYPE = rr.components.TensorDataBatch(np.zeros(1, np.float32)).as_arrow_array().type
-STRIP_TYPE = rr.components.LineStrip2DBatch([[[0.0, 0.0], [1.0, 1.0]]]).as_arrow_array().type
+STRIPS: dict[int, type[rr.LineStrips2D] | type[rr.LineStrips3D]] = {  # per dimension D
+    2: rr.LineStrips2D,
+    3: rr.LineStrips3D,
+}
+STRIP_TYPES = {  # the Arrow type of a line strip of D-dimensional points
+    2: rr.components.LineStrip2DBatch([[[0.0, 0.0], [1.0, 1.0]]]).as_arrow_array().type,
+    3: rr.components.LineStrip3DBatch([[[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]]).as_arrow_array().type,
+}
 
 
 class ArrowBatch:
@@ -52,13 +59,15 @@ def tensor_rows(values: np.ndarray) -> pa.Array:
 
 
 def segment_strips(segments: np.ndarray) -> pa.Array:
-    """(n, 2, 2) -> Arrow LineStrip2D: n strips of two points (cheaper than the generic path)."""
-    point_type = STRIP_TYPE.value_type
+    """(n, 2, D) -> Arrow LineStrip2D (D = 2) or LineStrip3D (D = 3): n strips of two points
+    (cheaper than the generic path)."""
+    strip_type = STRIP_TYPES[segments.shape[-1]]
     points = pa.FixedSizeListArray.from_arrays(
-        pa.array(np.ascontiguousarray(segments, dtype=np.float32).ravel()), type=point_type
+        pa.array(np.ascontiguousarray(segments, dtype=np.float32).ravel()),
+        type=strip_type.value_type,
     )
     offsets = pa.array(np.arange(0, 2 * len(segments) + 1, 2, dtype=np.int32))
-    return pa.ListArray.from_arrays(offsets, points, type=STRIP_TYPE)
+    return pa.ListArray.from_arrays(offsets, points, type=strip_type)
 
 
 def column(
@@ -71,15 +80,17 @@ def column(
 def trail_column(
     previous: np.ndarray | None, steps: np.ndarray, points: np.ndarray
 ) -> tuple[np.ndarray, rr.ComponentColumn] | None:
-    """Trails of (s, p, 2) points at `steps`: at step k one segment per point from k-1 to k,
-    `previous` (p, 2) at the step before the first (None at k = 0: no segment there).
-    -> (the steps with segments, their LineStrips2D column), or None if there are none."""
+    """Trails of (s, p, D) points at `steps`: at step k one segment per point from k-1 to k,
+    `previous` (p, D) at the step before the first (None at k = 0: no segment there).
+    -> (the steps with segments, their LineStrips2D or LineStrips3D column), or None if there
+    are none."""
     if previous is None:
         before, steps, points = points[:-1], steps[1:], points[1:]
     else:
         before = np.concatenate([previous[None], points[:-1]])
     if len(steps) == 0:
         return None
-    segments = np.stack([before, points], axis=2).reshape(-1, 2, 2)
+    dims = points.shape[-1]
+    segments = np.stack([before, points], axis=2).reshape(-1, 2, dims)
     lengths = np.full(len(steps), points.shape[1])
-    return steps, column(rr.LineStrips2D.descriptor_strips(), segment_strips(segments), lengths)
+    return steps, column(STRIPS[dims].descriptor_strips(), segment_strips(segments), lengths)

@@ -3,7 +3,7 @@
 (`sensing` other than `full`). Without them the recording is what it was before they existed.
 
 A layer logs its static content at the start, keeps what it needs of every step, and sends it
-as columns with the recorder's blocks (`positions` (s, m, 2) float32 of the block's s steps).
+as columns with the recorder's blocks (`positions` (s, m, D) float32 of the block's s steps).
 """
 
 from __future__ import annotations

@@ -26,6 +26,13 @@ Timelines `step` (k) and `sim_time` (k dt). Static entities are logged once at t
 
 With moving obstacles, the sensing range or partial knowledge on, their layers add entities
 (`moving`, `sensing`, `known`); with those options off the recording is as above.
+
+An aerial run (scenario.dimensions 3) is drawn twice (`drawing`): /world is its top view, the
+x-y projection of every point above (the map there is M_p's slice at z = ObstacleMap.height),
+and /space is the 3-D view with the same entities (z up; bounds, obstacles as Ellipsoids3D
+/width spheres, translucent, and /core ones, goals and /tolerance spheres, vehicles, /heading
+Arrows3D, trails as LineStrips3D, contours on their spheres; moving obstacles per step). The
+bar charts are then over the direction index m = 0..N-1 of the contour's lattice.
 """
 
 from __future__ import annotations
@@ -38,13 +45,15 @@ import numpy as np
 import rerun as rr
 
 from troop.config.schema import RecordConfig
-from troop.core.geometry import sample_contour, unit_vectors
+from troop.core.geometry import sample_contour
+from troop.core.space import heading_vectors
 from troop.core.state import StepRecord
 from troop.log_contract import TERMS
 from troop.record.recorder import RunHeader, RunOutcome
 from troop.record.rerun.arrow import column, tensor_rows, trail_column
 from troop.record.rerun.blueprint import blueprint
 from troop.record.rerun.decision import chosen_values, decision_arrows
+from troop.record.rerun.drawing import drawings
 from troop.record.rerun.known import KnownLayer
 from troop.record.rerun.layer import Layer, Send
 from troop.record.rerun.moving import MovingLayer
@@ -64,8 +73,8 @@ class PendingStep:
     """A step kept until its block is sent; costs of the recorded vehicles only."""
 
     step: int
-    positions: np.ndarray  # (m, 2)
-    headings: np.ndarray  # (m,)
+    positions: np.ndarray  # (m, D)
+    headings: np.ndarray  # (m,) angles in the plane, (m, 3) unit vectors in 3-D
     arrived: np.ndarray  # (m,) bool
     costs: np.ndarray | None  # (4, c, N) float32 in TERMS order; None at the final pose
     chosen: np.ndarray | None  # (c,)
@@ -94,7 +103,7 @@ class RerunRecorder:
         self.block_steps = max(record.block_steps, 1)
         self.pending: list[PendingStep] = []
         self.previous: PendingStep | None = None  # the last step sent (for arrivals)
-        self.trail_end: np.ndarray | None = None  # (t, 2) the trailed vehicles' last drawn pose
+        self.trail_end: np.ndarray | None = None  # (t, D) the trailed vehicles' last drawn pose
         self.layers: list[Layer] = []  # the optional parts (`optional_layers`), from start on
         self.timed: tuple[np.ndarray, list[rr.TimeColumn]] | None = None  # the last `times`
 
@@ -104,6 +113,7 @@ class RerunRecorder:
         self.header = header
         self.every = pose_every(self.settings.every, header.scenario.n_vehicles)
         self.trailed = trailed(header.scenario.n_vehicles)
+        self.drawings = drawings(header)
         self.contour = header.contour
         if self.contour is not None:
             self.directions = self.contour.directions  # (N, D)
@@ -166,7 +176,7 @@ class RerunRecorder:
         if not block:
             return
         steps = np.array([p.step for p in block])
-        positions = np.stack([p.positions for p in block]).astype(np.float32)  # (s, m, 2)
+        positions = np.stack([p.positions for p in block]).astype(np.float32)  # (s, m, D)
         self.draw([p for p in block if p.step % self.every == 0])
         self.send_separation(steps, np.array([p.min_separation for p in block]))
         arrived = np.stack([p.arrived for p in block])
@@ -189,7 +199,7 @@ class RerunRecorder:
         if not shown:
             return
         steps = np.array([p.step for p in shown])
-        positions = np.stack([p.positions for p in shown]).astype(np.float32)  # (s, m, 2)
+        positions = np.stack([p.positions for p in shown]).astype(np.float32)  # (s, m, D)
         self.send_vehicles(steps, positions, np.stack([p.headings for p in shown]))
         self.send_trails(steps, positions[:, self.trailed])
 
@@ -207,23 +217,28 @@ class RerunRecorder:
         return self.timed[1]
 
     def send_vehicles(self, steps: np.ndarray, positions: np.ndarray, headings: np.ndarray) -> None:
-        """positions (s, m, 2), headings (s, m) of every vehicle."""
+        """positions (s, m, D), headings (s, m) or (s, m, 3) of every vehicle, in every drawing:
+        points and heading arrows 3 vehicle radii long (their x-y projections in a top view)."""
         s, m = positions.shape[:2]
-        flat = positions.reshape(-1, 2)
         lengths = np.full(s, m)
-        vectors = 3.0 * self.header.scenario.vehicle_radius * unit_vectors(headings.ravel())
-        vehicles = rr.Points2D.columns(positions=flat).partition(lengths)
-        heading = rr.Arrows2D.columns(origins=flat, vectors=vectors).partition(lengths)
-        self.send("/world/vehicles", steps, list(vehicles))
-        self.send("/world/vehicles/heading", steps, list(heading))
+        units = heading_vectors(headings.reshape(s * m, *headings.shape[2:]))  # (s m, D)
+        vectors = 3.0 * self.header.scenario.vehicle_radius * units
+        for d in self.drawings:
+            flat = d.at(positions).reshape(-1, d.dims)
+            vehicles = d.points.columns(positions=flat).partition(lengths)
+            heading = d.arrows.columns(origins=flat, vectors=d.at(vectors)).partition(lengths)
+            self.send(d.entity("vehicles"), steps, list(vehicles))
+            self.send(d.entity("vehicles/heading"), steps, list(heading))
 
     def send_trails(self, steps: np.ndarray, positions: np.ndarray) -> None:
         """At each drawn step one segment per trailed vehicle from its last drawn pose (none at
-        the first). positions (s, t, 2)."""
-        trails = trail_column(self.trail_end, steps, positions)
+        the first), in every drawing. positions (s, t, D)."""
+        for d in self.drawings:
+            previous = None if self.trail_end is None else d.at(self.trail_end)
+            trails = trail_column(previous, steps, d.at(positions))
+            if trails is not None:
+                self.send(d.entity("trails"), trails[0], [trails[1]])
         self.trail_end = positions[-1]
-        if trails is not None:
-            self.send("/world/trails", trails[0], [trails[1]])
 
     def send_separation(self, steps: np.ndarray, smallest: np.ndarray) -> None:
         """The smallest inter-vehicle distance per step, with the safe and contact distances."""
@@ -262,7 +277,7 @@ class RerunRecorder:
     ) -> None:
         """Contours (or decision arrows), bar charts and chosen terms of the c recorded vehicles.
 
-        costs (s, 4, c, L), chosen (s, c), positions (s, c, 2), moving (s, c): not yet arrived.
+        costs (s, 4, c, L), chosen (s, c), positions (s, c, D), moving (s, c): not yet arrived.
         """
         picked = chosen_values(self.header, costs, chosen)  # (s, 4, c)
         composite = TERMS.index("composite")
@@ -274,7 +289,7 @@ class RerunRecorder:
                 )
             for name, vectors in arrows:
                 self.send_arrows(
-                    f"/world/decision/{i}/{name}",
+                    f"decision/{i}/{name}",
                     steps,
                     positions[:, j],
                     vectors[:, j],
@@ -295,31 +310,34 @@ class RerunRecorder:
         chosen: np.ndarray,
         moving: np.ndarray,
     ) -> None:
-        """A vehicle's contour coloured by composite cost, the chosen point larger with an arrow.
+        """A vehicle's contour coloured by composite cost, the chosen point larger with an arrow,
+        in every drawing (the x-y projection of the contour's sphere in a top view).
 
-        centre (s, 2), composite (s, N), chosen (s,), moving (s,): empty once it has arrived.
+        centre (s, D), composite (s, N), chosen (s,), moving (s,): empty once it has arrived.
         """
         assert self.contour is not None, "a sampling planner's contour"
         n, r = composite.shape[1], self.contour.radius
-        points = sample_contour(centre[moving], self.directions, r)  # (s', N, 2)
+        points = sample_contour(centre[moving], self.directions, r)  # (s', N, D)
         radii = np.where(np.arange(n)[None] == chosen[moving, None], 0.12 * r, 0.05 * r)
-        contour = rr.Points2D.columns(
-            positions=points.reshape(-1, 2),
-            colors=cost_colours(composite[moving]).reshape(-1, 3),
-            radii=radii.ravel(),
-        )
-        self.send(f"/world/contour/{vehicle}", steps, list(contour.partition(moving * n)))
+        colours = cost_colours(composite[moving]).reshape(-1, 3)
+        for d in self.drawings:
+            contour = d.points.columns(
+                positions=d.at(points).reshape(-1, d.dims), colors=colours, radii=radii.ravel()
+            )
+            self.send(d.entity(f"contour/{vehicle}"), steps, list(contour.partition(moving * n)))
         vectors = r * self.directions[chosen]
-        self.send_arrows(f"/world/contour/{vehicle}/chosen", steps, centre, vectors, moving)
+        self.send_arrows(f"contour/{vehicle}/chosen", steps, centre, vectors, moving)
 
     def send_arrows(
         self,
-        entity: str,
+        name: str,
         steps: np.ndarray,
         origins: np.ndarray,
         vectors: np.ndarray,
         moving: np.ndarray,
     ) -> None:
-        """One arrow per step from origins (s, 2) along vectors (s, 2); none once arrived."""
-        arrow = rr.Arrows2D.columns(origins=origins[moving], vectors=vectors[moving])
-        self.send(entity, steps, list(arrow.partition(moving * 1)))
+        """One arrow per step from origins (s, D) along vectors (s, D) in every drawing (entity
+        `name` under its root); none once arrived."""
+        for d in self.drawings:
+            arrow = d.arrows.columns(origins=d.at(origins[moving]), vectors=d.at(vectors[moving]))
+            self.send(d.entity(name), steps, list(arrow.partition(moving * 1)))

@@ -1,5 +1,6 @@
 """The static content of the recording, logged once at the start: the world (map, bounds,
-obstacles, goals), the styles of what is sent per step, and the run's status."""
+obstacles, goals) in each drawing (`drawing`: the plane, or 3-D and its top view), the styles
+of what is sent per step, and the run's status."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from troop.core.world import Obstacles
 from troop.log_contract import COMPLETE, INCOMPLETE, STATUS_FIELDS, TERMS
 from troop.record.recorder import RunHeader, RunOutcome
 from troop.record.rerun.decision import ARROWS, decision
+from troop.record.rerun.drawing import Drawing, drawings
 from troop.record.rerun.style import (
     MAP_COLORMAP,
     SMALL_TROOP,
@@ -22,25 +24,33 @@ from troop.record.rerun.style import (
 
 
 def log_world(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """The flip of /world, the bounds and goals; the map M_p and the obstacles of a static world
-    (moving ones are `moving`'s, per step)."""
-    workspace, log = header.scenario.world.workspace, stream.log
-    log("/world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
-    if not header.scenario.world.moving:
+    """Per drawing (`drawing`) its frame, the bounds and goals, the obstacles of a static world
+    (moving ones are `moving`'s, per step); in the plane (the top view in 3-D) the map M_p."""
+    for drawing in drawings(header):
+        log_drawing(stream, header, drawing)
+
+
+def log_drawing(stream: rr.RecordingStream, header: RunHeader, drawing: Drawing) -> None:
+    """One drawing's static world: the flip of /world or z up at /space, the map (2-D), the
+    bounds, the static obstacles and the goals."""
+    workspace, static = header.scenario.world.workspace, not header.scenario.world.moving
+    stream.log(drawing.root, drawing.frame, static=True)
+    if static and drawing.dims == 2:
         log_map(stream, header)
-    extent = workspace.upper - workspace.lower
-    log(
-        "/world/bounds",
-        rr.Boxes2D(mins=workspace.lower, sizes=extent, colors=(220, 220, 220)),
+    lower, upper = drawing.at(workspace.lower), drawing.at(workspace.upper)
+    stream.log(
+        drawing.entity("bounds"),
+        drawing.boxes(mins=lower, sizes=upper - lower, colors=(220, 220, 220), **drawing.outlined),
         static=True,
     )
-    if not header.scenario.world.moving:
-        log_obstacles(stream, header)
-    log_goals(stream, header)
+    if static:
+        log_obstacles(stream, header, drawing)
+    log_goals(stream, header, drawing)
 
 
 def log_map(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """M_p as a colour-mapped depth image in world units."""
+    """M_p as a colour-mapped depth image in world units (in 3-D the slice at z =
+    `ObstacleMap.height`)."""
     grid = header.obstacle_map
     field = grid.values  # row 0 at the lowest y, like the image's pixel row 0
     top = max(float(field.max()), 1e-6)
@@ -54,18 +64,25 @@ def log_map(stream: rr.RecordingStream, header: RunHeader) -> None:
     )
 
 
-def log_obstacles(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """Centres labelled with c_i and v_i, their width and core circles."""
+def log_obstacles(stream: rr.RecordingStream, header: RunHeader, drawing: Drawing) -> None:
+    """Centres labelled with c_i and v_i, their width and core circles (spheres in 3-D)."""
     o, log = header.scenario.world.obstacles, stream.log
+    centres = drawing.at(o.centres)
     log(
-        "/world/obstacles",
-        rr.Points2D(o.centres, radii=-2.0, colors=(255, 255, 255), labels=obstacle_labels(o)),
+        drawing.entity("obstacles"),
+        drawing.points(
+            centres,
+            radii=-2.0,
+            colors=(255, 255, 255),
+            labels=obstacle_labels(o),
+            **drawing.quiet,
+        ),
         static=True,
     )
-    for name, half, colour in obstacle_rings(o, header.scenario.core_radius):
+    for name, half, style in obstacle_rings(o, header.scenario.core_radius, drawing):
         log(
-            f"/world/obstacles/{name}",
-            rr.Ellipses2D(centers=o.centres, half_sizes=half, colors=colour, line_radii=-1.0),
+            drawing.entity(f"obstacles/{name}"),
+            drawing.rings(centers=centres, half_sizes=half, line_radii=-1.0, **style),
             static=True,
         )
 
@@ -77,28 +94,36 @@ def obstacle_labels(obstacles: Obstacles) -> list[str]:
 
 
 def obstacle_rings(
-    obstacles: Obstacles, core_radius: float
-) -> list[tuple[str, np.ndarray, tuple[int, int, int]]]:
-    """The width (v_i) and core (core_radius v_i) circles: name, (n, 2) half sizes, colour."""
-    rings = (("width", 1.0, (180, 180, 180)), ("core", core_radius, (255, 80, 80)))
+    obstacles: Obstacles, core_radius: float, drawing: Drawing
+) -> list[tuple[str, np.ndarray, dict[str, Any]]]:
+    """The width (v_i) and core (core_radius v_i) circles, or spheres: name, (n, dims) half
+    sizes, their style (the colour; in 3-D filled, the width sphere translucent and the core
+    more opaque)."""
+    rings = (("width", 1.0, (180, 180, 180), 40), ("core", core_radius, (255, 80, 80), 100))
     return [
-        (name, np.repeat(scale * obstacles.widths[:, None], 2, axis=1), colour)
-        for name, scale, colour in rings
+        (
+            name,
+            np.repeat(scale * obstacles.widths[:, None], drawing.dims, axis=1),
+            {"colors": (*colour, alpha), **drawing.filled}
+            if drawing.filled
+            else {"colors": colour},
+        )
+        for name, scale, colour, alpha in rings
     ]
 
 
-def log_goals(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """Goal points in their group's colour; each vehicle target's tolerance circle."""
+def log_goals(stream: rr.RecordingStream, header: RunHeader, drawing: Drawing) -> None:
+    """Goal points in their group's colour; each vehicle target's tolerance circle (sphere)."""
     s, log = header.scenario, stream.log
     g = len(s.goals)
     log(
-        "/world/goals",
-        rr.Points2D(
-            s.goals,
+        drawing.entity("goals"),
+        drawing.points(
+            drawing.at(s.goals),
             radii=-4.0,
             colors=group_colours(np.arange(g)),
             labels=[f"goal {k}" for k in range(g)],
-            draw_order=35.0,
+            **drawing.order(35.0),
         ),
         static=True,
     )
@@ -106,10 +131,10 @@ def log_goals(stream: rr.RecordingStream, header: RunHeader) -> None:
         small = s.n_vehicles <= SMALL_TROOP
         targets, first = np.unique(s.targets, axis=0, return_index=True)
         log(
-            "/world/goals/tolerance",
-            rr.Ellipses2D(
-                centers=targets,
-                half_sizes=np.full_like(targets, s.goal_tolerance),
+            drawing.entity("goals/tolerance"),
+            drawing.rings(
+                centers=drawing.at(targets),
+                half_sizes=np.full_like(drawing.at(targets), s.goal_tolerance),
                 colors=group_colours(s.vehicle_group[first], shade=0.7 if small else 0.35),
                 line_radii=-0.75,
             ),
@@ -118,55 +143,68 @@ def log_goals(stream: rr.RecordingStream, header: RunHeader) -> None:
 
 
 def log_styles(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """Colours, sizes and names of the poses and separations sent per step: static, once."""
-    s, log = header.scenario, stream.log
-    colours = group_colours(s.vehicle_group)
-    small = s.n_vehicles <= SMALL_TROOP
-    labels = [str(i) for i in range(s.n_vehicles)] if small else None
-    log(
-        "/world/vehicles",
-        rr.Points2D.from_fields(
-            radii=s.vehicle_radius,
-            colors=colours,
-            labels=labels,
-            show_labels=small,
-            draw_order=40.0,
-        ),
-        static=True,
-    )
-    log(
-        "/world/vehicles/heading",
-        rr.Arrows2D.from_fields(colors=colours, radii=-1.0, draw_order=41.0),
-        static=True,
-    )
-    log(
-        "/world/trails",
-        rr.LineStrips2D.from_fields(
-            colors=group_colours(s.vehicle_group, shade=1.0 if small else 0.45),
-            radii=-1.0 if small else -0.5,
-            draw_order=30.0,
-        ),
-        static=True,
-    )
+    """Colours, sizes and names of the poses (per drawing) and separations sent per step:
+    static, once."""
+    for drawing in drawings(header):
+        log_pose_styles(stream, header, drawing)
     for name, colour, label in (
         ("min", (31, 119, 180), "smallest separation"),
         ("safe_distance", (44, 160, 44), "safe distance"),
         ("contact", (214, 39, 40), "contact (2 radii)"),
     ):
-        log(f"/separation/{name}", rr.SeriesLines(colors=colour, names=label), static=True)
+        stream.log(f"/separation/{name}", rr.SeriesLines(colors=colour, names=label), static=True)
+
+
+def log_pose_styles(stream: rr.RecordingStream, header: RunHeader, drawing: Drawing) -> None:
+    """The vehicles', their headings' and the trails' styles in one drawing."""
+    s, log = header.scenario, stream.log
+    colours = group_colours(s.vehicle_group)
+    small = s.n_vehicles <= SMALL_TROOP
+    labels = [str(i) for i in range(s.n_vehicles)] if small else None
+    log(
+        drawing.entity("vehicles"),
+        drawing.points.from_fields(
+            radii=s.vehicle_radius,
+            colors=colours,
+            labels=labels,
+            show_labels=small,
+            **drawing.order(40.0),
+        ),
+        static=True,
+    )
+    log(
+        drawing.entity("vehicles/heading"),
+        drawing.arrows.from_fields(colors=colours, radii=-1.0, **drawing.order(41.0)),
+        static=True,
+    )
+    log(
+        drawing.entity("trails"),
+        drawing.strips.from_fields(
+            colors=group_colours(s.vehicle_group, shade=1.0 if small else 0.45),
+            radii=-1.0 if small else -0.5,
+            **drawing.order(30.0),
+        ),
+        static=True,
+    )
+
+
+def cost_abscissa(header: RunHeader) -> np.ndarray:
+    """(L,) the bar charts' abscissae: theta_m in degrees (a contour in the plane), the direction
+    index m = 0..N-1 (a contour in 3-D: its lattice directions have no angle), or the decision's
+    entry index."""
+    found = decision(header)
+    if found is not None:
+        return np.arange(len(found["entries"]))
+    assert header.contour is not None
+    headings = header.contour.headings  # (N,) angles or (N, 3) unit vectors
+    return np.degrees(headings) if headings.ndim == 1 else np.arange(len(headings))
 
 
 def log_cost_styles(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """Bar chart abscissae (theta_m in degrees, or the decision's entry index) and colours,
-    line names, the contour's or the decision arrows' styles."""
+    """Bar chart abscissae (`cost_abscissa`) and colours, line names, the contour's or the
+    decision arrows' styles."""
     log = stream.log
-    found = decision(header)
-    if found is None:
-        assert header.contour is not None
-        abscissa = np.degrees(header.contour.headings)
-    else:
-        abscissa = np.arange(len(found["entries"]))
-    positions = rr.components.TensorDataBatch(abscissa.astype(np.float32)).described(
+    positions = rr.components.TensorDataBatch(cost_abscissa(header).astype(np.float32)).described(
         rr.BarChart.descriptor_abscissa()
     )
     bars = {
@@ -180,29 +218,30 @@ def log_cost_styles(stream: rr.RecordingStream, header: RunHeader) -> None:
         term: rr.SeriesLines(colors=colour, names=term) for term, colour in TERM_COLOURS.items()
     }
     for i in header.cost_vehicles:
-        for entity, style in drawn_styles(header, i):
-            log(entity, style, static=True)
+        for drawing in drawings(header):
+            for entity, style in drawn_styles(header, i, drawing):
+                log(entity, style, static=True)
         for term in TERMS:
             log(f"/costs/{i}/{term}", bars[term], static=True)
             log(f"/chosen/{i}/{term}", lines[term], static=True)
 
 
-def drawn_styles(header: RunHeader, vehicle: int) -> list[tuple[str, Any]]:
-    """(entity, style) of what a cost vehicle's decision draws on the map: its contour and
+def drawn_styles(header: RunHeader, vehicle: int, drawing: Drawing) -> list[tuple[str, Any]]:
+    """(entity, style) of what a cost vehicle's decision draws in a drawing: its contour and
     chosen arrow, or the decision's arrows (white: the composite; green: the goal term)."""
     found = decision(header)
     if found is None:
-        contour = rr.Points2D.from_fields(draw_order=45.0)
-        chosen = rr.Arrows2D.from_fields(colors=(255, 255, 255), radii=-1.0, draw_order=46.0)
-        return [
-            (f"/world/contour/{vehicle}", contour),
-            (f"/world/contour/{vehicle}/chosen", chosen),
-        ]
+        order = drawing.order(45.0)  # the contour's only style (none in 3-D: nothing to log)
+        contour = [(drawing.entity(f"contour/{vehicle}"), drawing.points.from_fields(**order))]
+        chosen = drawing.arrows.from_fields(
+            colors=(255, 255, 255), radii=-1.0, **drawing.order(46.0)
+        )
+        return [*(contour if order else []), (drawing.entity(f"contour/{vehicle}/chosen"), chosen)]
     colours = {"composite": (255, 255, 255), "goal": TERM_COLOURS["goal"]}
     return [
         (
-            f"/world/decision/{vehicle}/{name}",
-            rr.Arrows2D.from_fields(colors=colours[term], radii=-1.0, draw_order=46.0),
+            drawing.entity(f"decision/{vehicle}/{name}"),
+            drawing.arrows.from_fields(colors=colours[term], radii=-1.0, **drawing.order(46.0)),
         )
         for name, term in ARROWS[found["kind"]]
     ]
