@@ -92,6 +92,7 @@ def test_runs_the_batch_cannot_step_exactly_are_not_batchable(
         (("scenario=moving",), False),
         (("scenario=unknown",), False),
         (("scenario=two_groups", "planner/escape=virtual_obstacle"), False),
+        (("scenario=aerial",), False),  # 3-D: run alone (the batched steps are the plane's)
     ]:
         config = compose_config(*overrides)
         scenario = build_scenario(config.scenario, config.seed)
