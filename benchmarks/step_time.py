@@ -78,7 +78,7 @@ class Row:
     directions: int = N_DIRECTIONS  # N, if the planner samples a contour
 
     def config_overrides(self) -> tuple[str, ...]:
-        world = ("scenario=aerial",)
+        world: tuple[str, ...] = ("scenario=aerial",)
         if self.dims == 2:
             n = self.vehicles
             world = ("scenario=swarm", f"scenario.layout.n_vehicles={n}")

@@ -42,7 +42,6 @@ PER_SENSED_COORDINATE = 96  # sensing: a holder's coordinate of an obstacle in 1
 # (sums, estimates, velocities, this step's sightings and their temporaries; 90 B measured)
 PER_TRACK_COORDINATE = 8  # moving obstacles: a centre's coordinate at one step, float64, kept
 PER_TRACK_STEP = 144  # moving obstacles: one step's (n, D) array object and its list slot (136 B)
-DIMENSIONS = 2  # D of the configured worlds
 PER_MAP_PEAK = 128  # obstacle map: a (cell, obstacle) peak while the map is sampled
 PER_MAP_CELL = 64  # obstacle map: the grid, the field, its image
 PER_RECORDED_VEHICLE = 256 * 2**10  # Rerun: the entities and views of a cost vehicle
@@ -124,7 +123,7 @@ def estimate(config: Config) -> list[Term]:
             ),
             Term(
                 f"Rerun: {m} poses, blocks of {block[1]} steps",
-                block[1] * m * PER_BUFFERED_POSE,
+                block[1] * m * PER_BUFFERED_POSE * drawings(config),
                 (vehicles, block),
             ),
         ]
@@ -143,6 +142,12 @@ def estimate(config: Config) -> list[Term]:
     return sorted(terms, key=lambda term: term.bytes, reverse=True)
 
 
+def drawings(config: Config) -> int:
+    """How many times the Rerun recording draws the poses: once in the plane, twice in 3-D (the
+    3-D view and its top view)."""
+    return 1 if config.scenario.dimensions == 2 else 2
+
+
 def world_terms(
     config: Config, vehicles: tuple[str, int], obstacles: tuple[str, int]
 ) -> list[Term]:
@@ -156,7 +161,7 @@ def world_terms(
         terms.append(
             Term(
                 f"sensing memory: {holders} holders x {n} obstacles",
-                holders * n * DIMENSIONS * PER_SENSED_COORDINATE,
+                holders * n * config.scenario.dimensions * PER_SENSED_COORDINATE,
                 (obstacles,) if shared else (vehicles, obstacles),
             )
         )
@@ -165,7 +170,7 @@ def world_terms(
         terms.append(
             Term(
                 f"moving obstacles: {n} obstacles x {steps} steps",
-                steps * (n * DIMENSIONS * PER_TRACK_COORDINATE + PER_TRACK_STEP),
+                steps * (n * config.scenario.dimensions * PER_TRACK_COORDINATE + PER_TRACK_STEP),
                 (("scenario.max_steps", steps), obstacles),
             )
         )

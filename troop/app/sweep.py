@@ -30,6 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from pipelines.integrity import read_recorded, unverified
 from troop.app import ray_local, signals
+from troop.app.configs import resolved_config
 from troop.atomic import write_json
 from troop.config.rules import safe_name
 from troop.errors import ConfigError
@@ -63,10 +64,12 @@ def sweep_name() -> str:
 
 def composed_digest(root: DictConfig) -> str:
     """sha256 of the composed config without Hydra's section (in a multirun, the config before
-    the swept values: every job's config less what it sweeps)."""
+    the swept values: every job's config less what it sweeps), as it is logged: options that
+    are off left out (`resolved_config`), so that a new option, off, does not move a sweep's
+    folder."""
     try:
         task = OmegaConf.masked_copy(root, [str(k) for k in root if k != "hydra"])
-        values = OmegaConf.to_container(task, resolve=True)
+        values: Any = resolved_config(task)
     except Exception as error:  # an interpolation that fails here fails in every job too
         values = {"unresolved": type(error).__name__}  # (its jobs report it)
     return hashlib.sha256(json.dumps(values, sort_keys=True, default=str).encode()).hexdigest()

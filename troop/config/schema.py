@@ -193,8 +193,8 @@ class OrcaPlannerConfig(PlannerConfig):
 
 @dataclass
 class BoxConfig:
-    lower: list[float] = field(metadata=rules(point))  # [xmin, ymin]
-    upper: list[float] = field(metadata=rules(point))  # [xmax, ymax]
+    lower: list[float] = field(metadata=rules(point))  # [xmin, ymin] (3-D: and zmin)
+    upper: list[float] = field(metadata=rules(point))  # [xmax, ymax] (3-D: and zmax)
 
     def check(self, key: str) -> None:
         if len(self.lower) != len(self.upper):
@@ -258,11 +258,11 @@ class LayoutConfig:
 @dataclass
 class ScenarioConfig:
     name: str = field(metadata=rules(safe_name))  # names the run's folder: outputs/runs/NAME/
-    dimensions: int = field(metadata=rules(one_of(2, 3)))  # D: the plane, or 3 (aerial troops:
-    # points [x, y, z], the contour on a sphere, obstacles balls; troop.core.space)
+    dimensions: int = field(metadata=rules(one_of(2, 3)))  # D: 2, the plane; 3, aerial
+    # troops (points [x, y, z], the contour on a sphere, obstacles balls; troop.core.space)
     workspace: BoxConfig | None  # null only with a generated layout (sized to fit)
     # Points are list[list[Any]]: OmegaConf 2.3 refuses whole numbers when merging into
-    # list[list[float]]; the rules check that each point is two numbers.
+    # list[list[float]]; the rules check that each point is `dimensions` numbers.
     starts: list[list[Any]] = field(metadata=rules(each(point)))  # [[x, y], ...] per vehicle
     goals: list[list[Any]] = field(metadata=rules(each(point)))  # [[x, y], ...] per goal
     vehicle_goal: list[int]  # goal index of each vehicle
@@ -439,10 +439,12 @@ def check_space(config: Config) -> None:
         return
     planner = config.planner
     if not isinstance(planner, SampledPlannerConfig):
+        option = type(planner).__name__.removesuffix("PlannerConfig").lower()  # khatib, orca
         raise ConfigError(
             "planner",
-            f"one of {', '.join(SAMPLING_PLANNERS)} in 3-D ({type(planner).__name__} is 2-D only)",
-            type(planner).__name__,
+            f"a sampling planner in 3-D ({', '.join(SAMPLING_PLANNERS)} or their tuned "
+            f"variants; planner={option} is 2-D only)",
+            option,
         )
     if planner.escape.strategy is EscapeStrategy.random_walk:
         raise ConfigError(

@@ -35,17 +35,28 @@ def perturbation_steps(
         extra, offsets = draw_perturbation(rng, steps, config)
         return extra[:, None] * unit_vectors(headings + offsets) if config.enabled else None
     u = rng.random((3, len(steps)))
-    extra, _ = perturbation_of(u[:2], steps, config)
-    return extra[:, None] * sphere_points(u[1:]) if config.enabled else None
+    if not config.enabled:
+        return None
+    return perturbation_lengths(u[0], steps, config)[:, None] * sphere_points(u[1:])
+
+
+def signed(u: np.ndarray, config: PerturbationConfig) -> np.ndarray:
+    """Draws U ~ U[0, 1) as the side says: U (one_sided) or 2U - 1 (symmetric)."""
+    return 2.0 * u - 1.0 if config.side is PerturbationSide.symmetric else u
+
+
+def perturbation_lengths(
+    u: np.ndarray, steps: np.ndarray, config: PerturbationConfig
+) -> np.ndarray:
+    """(m,) dl = f lambda_i U (one_sided) or f lambda_i (2U - 1) (symmetric) of (m,) draws U."""
+    return config.fraction * steps * signed(u, config)
 
 
 def perturbation_of(
     u: np.ndarray, steps: np.ndarray, config: PerturbationConfig
 ) -> tuple[np.ndarray, np.ndarray]:
     """`draw_perturbation` of the (2, m) draws U already made (many worlds' side by side)."""
-    if config.side is PerturbationSide.symmetric:
-        u = 2.0 * u - 1.0
-    return config.fraction * steps * u[0], 2.0 * np.pi * u[1]
+    return perturbation_lengths(u[0], steps, config), 2.0 * np.pi * signed(u[1], config)
 
 
 def safe_distance_shift(

@@ -9,9 +9,11 @@ import os
 from pathlib import Path
 
 import pytest
+from omegaconf import OmegaConf
 
 from pipelines.integrity import digest_entries, unverified
-from troop.app.sweep import job_state
+from troop.app import configs
+from troop.app.sweep import composed_digest, job_state
 from troop.log_contract import DONE_CONFIG, DONE_FILE, DONE_OUTPUTS, DONE_WALL
 
 CONFIG = "c0ffee"
@@ -117,3 +119,16 @@ def test_a_lone_bad_run_json_is_cleared_not_trusted(tmp_path: Path) -> None:
     job.mkdir()
     (job / DONE_FILE).write_text("[]")
     assert job_state(job, CONFIG) == "incomplete"  # cleared before the job is redone
+
+
+def test_an_option_that_is_off_does_not_move_a_sweeps_folder() -> None:
+    """The sweep folder's digest is of the config as logged: with `scenario.dimensions` (2),
+    `safe_passes` (1) and the other options that are off left out, it is the digest of a config
+    that never had them (a new option, off, resumes yesterday's sweeps); on, it differs."""
+    composed = configs.composed("scenario=two_groups")
+    plain = configs.resolved_config(composed)
+    assert "dimensions" not in plain["scenario"] and "safe_passes" not in plain["scenario"]
+    older = OmegaConf.create(plain)  # the same config without those keys at all
+    assert composed_digest(composed) == composed_digest(older)
+    passes = configs.composed("scenario=two_groups", "scenario.safe_passes=2")
+    assert composed_digest(passes) != composed_digest(composed)

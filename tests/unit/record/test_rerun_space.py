@@ -24,7 +24,7 @@ from troop.core.scenario import build_scenario
 from troop.core.space import contour_angles, contour_directions
 from troop.log_contract import RECORDING_FILE
 from troop.record.recorder import RunHeader
-from troop.record.rerun.blueprint import bars_axis
+from troop.record.rerun.decision import cost_axis
 from troop.record.rerun.drawing import PLANE, SPACE, drawings
 from troop.record.rerun.static import log_cost_styles, log_world
 
@@ -159,10 +159,10 @@ def test_the_bar_charts_of_a_3d_contour_are_over_the_direction_index(tmp_path: P
     path = logged(tmp_path / "costs.rrd", header, log_cost_styles)
     abscissa = static_of(path, "/costs/0/goal")["BarChart:abscissa"]
     assert abscissa[0]["buffer"] == list(range(n))  # m = 0..N-1
-    assert bars_axis(header) == f" (direction index m = 0..{n - 1})"
+    assert cost_axis(header)[1] == f" (direction index m = 0..{n - 1})"
     assert {"/world/contour/0", "/world/contour/0/chosen", "/space/contour/0/chosen"} <= drawn(path)
     plane = header_of("scenario.max_steps=3")
-    assert bars_axis(plane) == ""  # theta_m in degrees, as the paper's Fig. 8
+    assert cost_axis(plane)[1] == ""  # theta_m in degrees, as the paper's Fig. 8
     path = logged(tmp_path / "plane.rrd", plane, log_cost_styles)
     degrees = static_of(path, "/costs/0/goal")["BarChart:abscissa"][0]["buffer"]
     np.testing.assert_allclose(degrees, np.degrees(contour_angles(72)), rtol=1e-6)

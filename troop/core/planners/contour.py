@@ -126,9 +126,10 @@ def neighbour_cost(
 
     Peaks whose centre is farther than radius + cutoff * width from p_i are left out; each one
     left out is below exp(-cutoff^2) at every contour point. Evaluated in float32 (the log keeps
-    float32 too): a kept peak's coefficients sum to at most ((1 + sqrt 2) radius / width +
-    cutoff)^2 (`peaks_on_contour`), so its relative error is below that plus one, times 2^-22
-    (1.9e-5 for the defaults).
+    float32 too): a kept peak's coefficients sum to at most ((1 + sqrt D) radius / width +
+    cutoff)^2 (`peaks_on_contour`; the D slopes' |d_j| sum to at most sqrt D ||d||), so its
+    relative error is below that plus one, times 2^-22 (1.9e-5 for the defaults in the plane,
+    2.2e-5 in 3-D).
     """
     if weight == 0.0:
         return np.zeros((len(positions), len(directions)))
@@ -224,7 +225,7 @@ def scoring_metadata(contour: Contour, planner: SampledPlannerConfig) -> dict[st
 class ContourPlanner(TroopRules):
     """Steps 1-5 for the whole troop: score the contour, head for its cheapest point."""
 
-    def __init__(self, config: ContourPlannerConfig, dims: int = 2) -> None:
+    def __init__(self, config: ContourPlannerConfig, dims: int) -> None:
         self.config = config
         self.contour = Contour(contour_headings(config.n_directions, dims), config.contour_radius)
         self.perturbation = config.perturbation

@@ -49,7 +49,7 @@ class LiteralPlanner:
     """Steps 1-16 as written: the contour scored by obstacles and goal, consecutive-pair shifts,
     clamping at the start of each step."""
 
-    def __init__(self, config: LiteralPlannerConfig, dims: int = 2) -> None:
+    def __init__(self, config: LiteralPlannerConfig, dims: int) -> None:
         self.config = config
         self.contour = Contour(contour_headings(config.n_directions, dims), config.contour_radius)
         self.perturbation = config.perturbation

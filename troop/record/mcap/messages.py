@@ -199,7 +199,7 @@ def orientations(headings: np.ndarray) -> tuple[np.ndarray, ...]:
     back = norms == 0.0  # u = -x exactly: h = +y
     scale = 1.0 / np.where(back, 1.0, norms)
     hx, hy, hz = ahead * scale, across[:, 0] * scale, across[:, 1] * scale
-    return zeros, -hz, np.where(back, 1.0, hy), hx
+    return zeros, 0.0 - hz, np.where(back, 1.0, hy), hx  # 0 - h_z: +0.0 where h_z is 0
 
 
 def poses_in_frame(stamp: Timestamp, positions: np.ndarray, headings: np.ndarray) -> bytes:

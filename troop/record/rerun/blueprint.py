@@ -9,7 +9,7 @@ import rerun.blueprint as rrb
 
 from troop.log_contract import TERMS
 from troop.record.recorder import RunHeader
-from troop.record.rerun.decision import decision
+from troop.record.rerun.decision import cost_axis, decision
 from troop.record.rerun.drawing import PLANE, SPACE, Drawing
 
 BLUEPRINT_VEHICLES = 8  # the default blueprint has cost views for at most this many vehicles
@@ -143,7 +143,7 @@ def map_view(header: RunHeader, name: str, contents: list[str], trails: list[str
 def cost_bars(header: RunHeader, vehicle: int) -> rrb.Grid:
     """Vehicle i's four weighted terms over the contour (or the decision's entries; either
     named in each chart's title unless they are theta_m) at the cursor's step, one chart each."""
-    axis = bars_axis(header)
+    axis = cost_axis(header)[1]
     return rrb.Grid(
         *[
             rrb.BarChartView(name=f"{term}{axis}", origin=f"/costs/{vehicle}/{term}")
@@ -152,17 +152,6 @@ def cost_bars(header: RunHeader, vehicle: int) -> rrb.Grid:
         grid_columns=2,
         name=f"Vehicle {vehicle}: costs at the step",
     )
-
-
-def bars_axis(header: RunHeader) -> str:
-    """The bar charts' abscissa in their titles (`static.cost_abscissa`): nothing for theta_m
-    in degrees, the decision's entries, or a 3-D contour's direction index."""
-    found = decision(header)
-    if found is not None:
-        return f" ({', '.join(found['entries'])})"
-    assert header.contour is not None
-    headings = header.contour.headings  # (N,) angles or (N, 3) unit vectors
-    return "" if headings.ndim == 1 else f" (direction index m = 0..{len(headings) - 1})"
 
 
 def chosen_name(header: RunHeader) -> str:

@@ -61,3 +61,18 @@ def decision_arrows(header: RunHeader, costs: np.ndarray) -> list[tuple[str, np.
             vectors = VELOCITY_STEPS * header.scenario.dt * values[..., :2]
         arrows.append((name, vectors))
     return arrows
+
+
+def cost_axis(header: RunHeader) -> tuple[np.ndarray, str]:
+    """The cost bar charts' (L,) abscissae and what their titles add about them: theta_m in
+    degrees and nothing (a contour in the plane, as the paper's Fig. 8), the direction index
+    m = 0..N-1 (a contour in 3-D: its lattice directions have no angle), or the decision's
+    entry index and the entries' names."""
+    found = decision(header)
+    if found is not None:
+        return np.arange(len(found["entries"])), f" ({', '.join(found['entries'])})"
+    assert header.contour is not None
+    headings = header.contour.headings  # (N,) angles or (N, 3) unit vectors
+    if headings.ndim == 1:
+        return np.degrees(headings), ""
+    return np.arange(len(headings)), f" (direction index m = 0..{len(headings) - 1})"

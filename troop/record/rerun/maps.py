@@ -26,7 +26,7 @@ class MapImages:
     def __init__(self, entity: str, header: RunHeader, send: Send) -> None:
         self.entity, self.header, self.send = entity, header, send
         self.shown: np.ndarray | None = None  # (n,) bool: the peaks of the last image
-        self.centres = np.zeros((0, 2))  # (n, 2) their centres then
+        self.centres = np.zeros((0, 2))  # (n, D) their centres then (none before the first)
 
     def start(self, stream: rr.RecordingStream) -> None:
         """The image's format, colour map and range (the true map's), and its pixels-to-world

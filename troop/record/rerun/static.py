@@ -12,7 +12,7 @@ import rerun as rr
 from troop.core.world import Obstacles
 from troop.log_contract import COMPLETE, INCOMPLETE, STATUS_FIELDS, TERMS
 from troop.record.recorder import RunHeader, RunOutcome
-from troop.record.rerun.decision import ARROWS, decision
+from troop.record.rerun.decision import ARROWS, cost_axis, decision
 from troop.record.rerun.drawing import Drawing, drawings
 from troop.record.rerun.style import (
     MAP_COLORMAP,
@@ -188,23 +188,11 @@ def log_pose_styles(stream: rr.RecordingStream, header: RunHeader, drawing: Draw
     )
 
 
-def cost_abscissa(header: RunHeader) -> np.ndarray:
-    """(L,) the bar charts' abscissae: theta_m in degrees (a contour in the plane), the direction
-    index m = 0..N-1 (a contour in 3-D: its lattice directions have no angle), or the decision's
-    entry index."""
-    found = decision(header)
-    if found is not None:
-        return np.arange(len(found["entries"]))
-    assert header.contour is not None
-    headings = header.contour.headings  # (N,) angles or (N, 3) unit vectors
-    return np.degrees(headings) if headings.ndim == 1 else np.arange(len(headings))
-
-
 def log_cost_styles(stream: rr.RecordingStream, header: RunHeader) -> None:
-    """Bar chart abscissae (`cost_abscissa`) and colours, line names, the contour's or the
+    """Bar chart abscissae (`decision.cost_axis`) and colours, line names, the contour's or the
     decision arrows' styles."""
     log = stream.log
-    positions = rr.components.TensorDataBatch(cost_abscissa(header).astype(np.float32)).described(
+    positions = rr.components.TensorDataBatch(cost_axis(header)[0].astype(np.float32)).described(
         rr.BarChart.descriptor_abscissa()
     )
     bars = {
