@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 from matplotlib.image import imread
 from support.cli import Cli, Result, troop
+from support.figures import expected_names
 from support.tables import sweep_table
 
 from pipelines.sweep_figure import complete_rows, summarise
@@ -24,18 +25,6 @@ RUNS = {
 GOALS = {"two_groups": 2, "passino": 1}
 
 ERROR = "pipelines.figures: error: "
-
-
-def expected_names(goals: int) -> set[str]:
-    return {
-        "fig2_start.png",
-        "fig3_obstacles.png",
-        *(f"fig4_goal_{g}.png" for g in range(goals)),
-        "fig6_online.png",
-        "fig7_goal_vectors.png",
-        "fig8_composite.png",
-        "fig9_paths.png",
-    }
 
 
 def assert_png(path: Path) -> None:

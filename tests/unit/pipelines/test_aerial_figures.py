@@ -15,6 +15,7 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
+from support.figures import expected_names
 from support.runs import Run, composed, record
 
 from pipelines.aerial_figures import aerial_figure_makers, altitude
@@ -212,16 +213,8 @@ def test_the_figures_of_a_3d_run(aerial: tuple[Run, RunLog]) -> None:
     assert run.folder is not None
     written, skipped = run_figures(run.folder)
     assert skipped is None
-    assert {path.name for path in written} == {
-        "fig2_start.png",
-        "fig3_obstacles.png",
-        *(f"fig4_goal_{g}.png" for g in range(len(run.scenario.goals))),
-        "fig6_online.png",
-        "fig7_goal_vectors.png",
-        "fig8_composite.png",
-        "fig9_paths.png",
-        "altitude.png",
-    }
+    names = {path.name for path in written}
+    assert names == expected_names(len(run.scenario.goals)) | {"altitude.png"}
     flat = replace(log, world={**log.world, "dimensions": 2})
     assert aerial_figure_makers(flat) == []
     assert isinstance(aerial_figure_makers(log)[0][1](), Figure)
