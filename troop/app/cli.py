@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings
 from contextlib import suppress
 from pathlib import Path
 from typing import NoReturn
@@ -81,6 +82,15 @@ def report_interrupt(error: KeyboardInterrupt, out_dir: Path) -> None:
     say(f"troop: error: {message}")
 
 
+SCHEMA_MATCHED = r"(?s).*'hydra/launcher/submitit_(slurm|local)' is validated against ConfigStore"
+
+
+def quiet_launcher_schemas() -> None:
+    """troop's hydra/launcher/submitit_*.yaml are typed by the submitit plugin's schemas of the
+    same names: Hydra 1.3 merges them (and warns that 1.2 would not; troop pins 1.3)."""
+    warnings.filterwarnings("ignore", message=SCHEMA_MATCHED, category=UserWarning)
+
+
 def entry() -> None:
     """The command: Hydra's app, and the aggregate of a sweep however it ended.
 
@@ -91,6 +101,7 @@ def entry() -> None:
     os.environ["HYDRA_FULL_ERROR"] = "1"
     expose_plugin()  # before Hydra's first plugin scan
     user_configs_first()
+    quiet_launcher_schemas()
     try:
         check_arguments(sys.argv[1:])
         main()

@@ -16,6 +16,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from pipelines.integrity import unverified
+from troop.app import submitit
 from troop.app.configs import digest, resolved_config
 from troop.app.report import describe_line
 from troop.app.session import run
@@ -53,6 +54,10 @@ def job_outcome(cfg: DictConfig, out_dir: Path, job: str) -> str:
         return describe_line(run(cfg, out_dir, quiet=True), judged(cfg))
     except Exception as error:
         return job_error(out_dir, job, error)
+    except KeyboardInterrupt as caught:
+        if not submitit.in_job():
+            raise
+        return submitit.interrupted(caught, job)  # its log is finished, marked incomplete
 
 
 def judged(cfg: DictConfig) -> bool:

@@ -29,11 +29,11 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from pipelines.integrity import read_recorded, unverified
-from troop.app import ray_local, signals
+from troop.app import ray_local, signals, submitit
 from troop.app.configs import resolved_config
 from troop.atomic import write_json
 from troop.config.rules import safe_name
-from troop.errors import ConfigError
+from troop.errors import ConfigError, UserError
 from troop.log_contract import COMPLETE, INCOMPLETE, LOG_FILE, RECORDING_FILE, RUN_OUTPUTS, UNLOGGED
 from troop.log_contract import DONE_FILE as DONE
 from troop.log_contract import FAILED_FILE as FAILED
@@ -247,6 +247,11 @@ class SweepCallbacks(Callback):
             sys.exit(2)
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        try:
+            submitit.prepare(config)  # a submitit launcher: installed, Slurm here, its memory
+        except UserError as error:  # Hydra would turn an exception here into a warning
+            print(f"troop: error: {error}", file=sys.stderr)
+            sys.exit(2)
         overrides = [str(o) for o in config.hydra.overrides.task]
         name = kwargs.get("config_name")
         try:
