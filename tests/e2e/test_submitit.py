@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from support.cli import Result, output, start, troop
+from support.cli import Result, output, start, start_in_a_terminal, troop
 from support.mcap_log import read_log
 
 from troop.app import submitit
@@ -152,3 +152,47 @@ def test_the_memory_request_is_troops_estimate_unless_given(tmp_path: Path) -> N
     )
     assert given.returncode == 0, output(given)
     assert "mem_gb: 7\n" in (tmp_path / "given" / "multirun.yaml").read_text()
+
+
+def terminal_output(pid: int, terminal: int, timeout: float = 120) -> str:
+    """Everything the command writes on its terminal until it exits."""
+    chunks = []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            data = os.read(terminal, 65536)
+        except OSError:  # the command has exited and closed its side
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(terminal)
+    os.waitpid(pid, 0)
+    return b"".join(chunks).decode(errors="replace")
+
+
+def test_a_submitit_sweep_shows_its_queue_in_a_terminal(tmp_path: Path) -> None:
+    """Its jobs' own progress lines go to their submitit logs: the command shows the sweep's
+    line whenever it changes, running and queued jobs apart, then the final line."""
+    args = ("-m", "seed=0,1,2", "scenario.max_steps=400", "record.rrd=false")
+    folder = tmp_path / "sweep"
+    pid, terminal = start_in_a_terminal(
+        tmp_path, *args, "hydra/launcher=submitit_local", f"hydra.sweep.dir={folder}"
+    )
+    shown = terminal_output(pid, terminal)
+    assert "sweep: 0/3 done, 0 failed, " in shown, shown
+    assert " running, " in shown and " queued" in shown
+    assert "3 of 3 complete, 0 failed" in shown
+
+
+def test_a_failed_job_is_recorded_and_aggregated(tmp_path: Path) -> None:
+    """One job's scenario cannot be built: it fails alone (failed.json), the other completes,
+    the aggregate and the sweep figure are made, and the command exits 1."""
+    args = ("scenario.obstacles.count=8,60", "scenario.obstacles.gap=5", "scenario.max_steps=30")
+    result = sweep(tmp_path, "sweep", *args, "record.rrd=false", "hydra/launcher=submitit_local")
+    assert result.returncode == 1, output(result)
+    assert "Traceback" not in output(result)
+    assert "1 of 2 complete, 1 failed" in result.stdout
+    assert "placed only" in result.stderr
+    assert len(list((tmp_path / "sweep").glob("*/failed.json"))) == 1
+    assert (tmp_path / "sweep" / "figures" / "success_by_scenario.obstacles.count.png").exists()

@@ -16,6 +16,7 @@ import json
 import os
 import re
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -199,6 +200,39 @@ def progress(sweep_dir: Path) -> str:
     return f"sweep: {done}/{total} done, {failed} failed, {total - done - failed} left"
 
 
+WATCH_SECONDS = 5.0  # how often a submitit sweep's terminal line is refreshed
+
+
+def queue_line(sweep_dir: Path) -> str:
+    """'done/total done, failed, running, queued' of a sweep whose jobs run in processes of
+    their own (running: a job's lock is held, `running_jobs`)."""
+    line = progress(sweep_dir)
+    if not line:
+        return ""
+    done_failed, _, left = line.rpartition(", ")
+    running = len(running_jobs(sweep_dir))
+    queued = int(left.split()[0]) - running
+    return f"{done_failed}, {running} running, {max(queued, 0)} queued"
+
+
+def watch_queue(sweep_dir: Path) -> None:
+    """In a terminal, the line of a submitit sweep whenever it changes, until its aggregate:
+    its jobs' own progress lines go to their submitit logs."""
+    if not sys.stdout.isatty():
+        return
+
+    def watch() -> None:
+        shown = ""
+        while SweepCallbacks.sweep_dir == sweep_dir:
+            line = queue_line(sweep_dir)
+            if line != shown:
+                print(line, flush=True)
+                shown = line
+            time.sleep(WATCH_SECONDS)
+
+    threading.Thread(target=watch, name="troop-queue", daemon=True).start()
+
+
 def refuse_changed_config(folder: Path, config_name: str | None, composed: dict[str, str]) -> None:
     """Stop when `folder` holds a sweep whose config files changed since it ran (hydra.sweep.dir
     names the old folder): its complete jobs are another config's now, never to be redone,
@@ -274,6 +308,8 @@ class SweepCallbacks(Callback):
         SweepCallbacks.started_ns = time.time_ns()
         signals.started()  # a signal ends the sweep cleanly (and reaches its workers)
         print(f"sweep {folder}: {jobs} jobs", flush=True)
+        if submitit.launcher_option(config) is not None:
+            watch_queue(folder)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         finish_sweep()
