@@ -106,19 +106,11 @@ def entry() -> None:
         check_arguments(sys.argv[1:])
         main()
     except KeyboardInterrupt as caught:  # outside a run: between a sweep's jobs, or after the run
-        error = signals.as_raised(caught)
-        code = signals.exit_status(error)
-        if SweepCallbacks.sweep_dir is None:  # a single run that had ended: run.json is written
-            fail(
-                f"interrupted{signals.named(error)} after the run ended; its folder is complete",
-                code,
-            )
-        finish(failures_exit=False)
-        fail(
-            f"sweep interrupted{signals.named(error)}; run the same command again to finish it",
-            code,
-        )
+        interrupted(caught)
     except Exception as error:
+        behind = signals.interrupt_behind(error)
+        if behind is not None:  # a library's cleanup failed on the way out of the interrupt
+            interrupted(behind)
         message = None if debugging and not isinstance(error, UserError) else one_line(error)
         if message is None:
             finish(failures_exit=False)
@@ -131,6 +123,17 @@ def entry() -> None:
         finish(failures_exit=False)
         raise
     finish()
+
+
+def interrupted(caught: KeyboardInterrupt) -> NoReturn:
+    """A signal outside a run (between a sweep's jobs, or after the run): one line, and the
+    sweep's aggregate of what it finished."""
+    error = signals.as_raised(caught)
+    code = signals.exit_status(error)
+    if SweepCallbacks.sweep_dir is None:  # a single run that had ended: run.json is written
+        fail(f"interrupted{signals.named(error)} after the run ended; its folder is complete", code)
+    finish(failures_exit=False)
+    fail(f"sweep interrupted{signals.named(error)}; run the same command again to finish it", code)
 
 
 def finish(failures_exit: bool = True) -> None:

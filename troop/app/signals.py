@@ -104,6 +104,19 @@ def stop(signum: int, frame: FrameType | None) -> None:
     raise error
 
 
+def interrupt_behind(error: BaseException) -> KeyboardInterrupt | None:
+    """The interrupt that `error` was raised while handling (a library's cleanup that fails as
+    the signal unwinds it: OmegaConf's, between a sweep's jobs), if a signal was raised."""
+    seen: set[int] = set()
+    cause: BaseException | None = error
+    while RAISED and cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return cause
+        seen.add(id(cause))
+        cause = cause.__context__
+    return None
+
+
 def as_raised(error: KeyboardInterrupt) -> KeyboardInterrupt:
     """The interrupt as `stop` raised it: Ray's ray.get turns whatever a handler raised into a
     plain KeyboardInterrupt, which would lose the signal (its name, its exit status)."""

@@ -117,3 +117,21 @@ def test_a_blocked_signal_is_unblocked_for_the_job(handlers: None) -> None:
         assert signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, [])
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def test_the_interrupt_behind_a_failed_cleanup_is_found(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A library whose cleanup fails while a signal unwinds it (OmegaConf's, between a sweep's
+    jobs) raises another error: the interrupt behind it is found, so the sweep ends as
+    interrupted (one line, exit 128 + n), not as that error."""
+    error = signals.Interrupted(signal.SIGTERM)
+    monkeypatch.setattr(signals, "RAISED", [error])
+    try:
+        try:
+            raise error
+        finally:
+            raise AttributeError("'NoneType' object has no attribute '_invalidate_flags_cache'")
+    except AttributeError as cleanup:
+        assert signals.interrupt_behind(cleanup) is error
+    assert signals.interrupt_behind(ValueError("no signal behind it")) is None
+    monkeypatch.setattr(signals, "RAISED", [])
+    assert signals.interrupt_behind(AttributeError()) is None  # no signal was raised
