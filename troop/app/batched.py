@@ -318,6 +318,8 @@ def begin_job(setup: Launch, config: DictConfig) -> Begun:
     for runtime in (config.hydra.runtime, hydra_cfg.hydra.runtime):
         with read_write(runtime), open_dict(runtime):
             runtime.output_dir = os.path.abspath(output_dir)
+    from troop.app.configs import task_config
+
     task_cfg = task_config(config)
     overrides = OmegaConf.to_container(config.hydra.overrides.task)
     ret = started_return(overrides, task_cfg, hydra_cfg)
@@ -341,16 +343,6 @@ def started_return(overrides: Any, cfg: DictConfig | None, hydra_cfg: Any) -> Jo
     ret.overrides = overrides
     ret.working_dir = os.getcwd()
     return ret
-
-
-def task_config(config: DictConfig) -> DictConfig:
-    """A copy of `config` without Hydra's section, as run_job's, that does not copy that
-    section (the copy meets an empty stand-in for it, then drops it)."""
-    stand_in = {id(config._get_node("hydra")): DictConfig({})}
-    task_cfg = copy.deepcopy(config, stand_in)
-    with read_write(task_cfg), open_dict(task_cfg):
-        del task_cfg["hydra"]
-    return task_cfg
 
 
 class YamlDumper(yaml.CDumper):

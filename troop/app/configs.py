@@ -8,6 +8,7 @@ option of the `planner` group) that the group's options extend
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import importlib.util
@@ -25,7 +26,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.plugins import Plugins
 from hydra.plugins.search_path_plugin import SearchPathPlugin
-from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
 
 from troop.config.rules import validate
@@ -122,6 +123,16 @@ def resolved_config(cfg: DictConfig) -> dict[str, Any]:
     resolved = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
     assert isinstance(resolved, dict)
     return without_options_off({str(key): value for key, value in resolved.items()})
+
+
+def task_config(config: DictConfig) -> DictConfig:
+    """A copy of `config` without Hydra's section, as run_job's, that does not copy that
+    section (the copy meets an empty stand-in for it, then drops it)."""
+    stand_in = {id(config._get_node("hydra")): DictConfig({})}
+    task_cfg = copy.deepcopy(config, stand_in)
+    with read_write(task_cfg), open_dict(task_cfg):
+        del task_cfg["hydra"]
+    return task_cfg
 
 
 def digest(resolved: dict[str, Any]) -> str:

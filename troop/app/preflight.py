@@ -12,7 +12,6 @@ the one line `troop: error: ...` that names the key or the file (`troop.app.cli.
 
 from __future__ import annotations
 
-import copy
 import os
 import re
 import shutil
@@ -31,11 +30,11 @@ from hydra.errors import (
     SearchPathException,
 )
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig, open_dict, read_write
+from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 from troop.app.budget import check_memory
-from troop.app.configs import load_config
+from troop.app.configs import load_config, task_config
 from troop.errors import UserError
 
 HYDRA_FILES = {".hydra", "run.log"}  # what Hydra writes into a run folder before troop runs
@@ -87,14 +86,6 @@ def refuse(message: str) -> NoReturn:
     """The one line of a refused input, status 2."""
     print(f"troop: error: {flat(message)}", file=sys.stderr)
     sys.exit(2)
-
-
-def task_config(config: DictConfig) -> DictConfig:
-    """The config Hydra hands the task: the composed one without Hydra's section."""
-    task = copy.deepcopy(config)
-    with read_write(task), open_dict(task):
-        del task["hydra"]
-    return task
 
 
 def check_folder(folder: Path, key: str) -> None:

@@ -42,9 +42,8 @@ from troop.app.batched import (
     job_name,
     side_by_side,
     started_return,
-    task_config,
 )
-from troop.app.configs import resolved_config
+from troop.app.configs import resolved_config, task_config
 
 OUTPUT_DIR = "hydra.runtime.output_dir"  # set once a job's folder is resolved
 

@@ -24,8 +24,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from troop.app import signals
 from troop.app.budget import BASE, estimate
-from troop.app.configs import load_config
-from troop.app.preflight import task_config
+from troop.app.configs import load_config, task_config
 from troop.errors import UserError
 
 TARGETS = {  # the launcher's _target_ -> the option that names it

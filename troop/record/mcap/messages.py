@@ -219,10 +219,7 @@ def obstacle_pose_bytes(stamp: Timestamp, step: StepRecord) -> bytes:
     """The obstacles' true centres at pose k, in obstacle order, identity orientation."""
     assert step.obstacles is not None, "a moving world's step carries its obstacles"
     centres = step.obstacles.centres
-    ahead = (
-        np.zeros(len(centres)) if centres.shape[1] == 2 else np.tile([1.0, 0, 0], (len(centres), 1))
-    )
-    return poses_in_frame(stamp, centres, ahead)
+    return poses_in_frame(stamp, centres, np.zeros(len(centres)))  # yaw 0: identity, in 3-D too
 
 
 def packed_mask(mask: np.ndarray) -> bytes:
