@@ -11,10 +11,14 @@ send) and SIGHUP (the terminal went away). All three are handled alike:
   (`reason`: "KeyboardInterrupt" for SIGINT, else "SIGTERM" or "SIGHUP"), and the command exits
   with 128 + the signal's number (`exit_status`: 130, 143, 129).
 - A process with worker processes (a joblib sweep's) passes the signal on to them and waits for
-  them to finish their files before it stops itself; a worker whose job was interrupted exits
-  (`end_worker`), one that is between jobs dies of the signal as it would have anyway. Workers
-  that are not its children (a local Ray's: troop.app.ray_local) are reached through
-  `OTHER_WORKERS`; such a worker, its job interrupted, waits for its sweep to shut it down.
+  them to finish their files before it stops itself. A worker whose job was interrupted says so
+  (`end_worker`); one between jobs takes no other job. Either then ignores the three signals
+  and waits for its sweep to tear the pool down (`park`): loky kills every worker of a pool
+  as soon as one exits, which would cut short the files another worker is still finishing. On
+  Linux the sweep sees that state in /proc (`settled`); elsewhere its workers exit instead and
+  it waits for their exits. Workers that are not its children (a local Ray's:
+  troop.app.ray_local) are reached through `OTHER_WORKERS`; such a worker, its job interrupted,
+  waits for its sweep to shut it down.
 - During a recorder's write the three are held and delivered after it (`interrupts_held`): a
   write is never cut in half.
 """
@@ -30,11 +34,13 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
+from pathlib import Path
 from types import FrameType
 from typing import Any, NoReturn
 
 HANDLED = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 WORKERS_SECONDS = 20.0  # how long a sweep waits for its workers to finish their files
+PARKED_SECONDS = 3 * WORKERS_SECONDS  # how long a settled worker waits for its pool's teardown
 STARTING_MESSAGE = "troop: error: interrupted before the run started; no run.mcap written"
 WAITS_FOR_SHUTDOWN = "TROOP_WAIT_FOR_SHUTDOWN"  # set for a local Ray's workers (ray_local)
 
@@ -140,7 +146,7 @@ def pass_on(signum: int, timeout: float = WORKERS_SECONDS) -> None:
     """Send `signum` to this process's worker processes and wait (up to `timeout`) until they
     have ended: a worker in a job finishes its files first (a pool that is torn down after
     this kills its workers, and a killed worker's run.mcap would be cut short)."""
-    workers = multiprocessing.active_children()
+    workers = [w for w in multiprocessing.active_children() if catches(w.pid)]
     for worker in workers:
         if worker.pid is not None:
             with suppress(ProcessLookupError):
@@ -149,7 +155,35 @@ def pass_on(signum: int, timeout: float = WORKERS_SECONDS) -> None:
     for others in OTHER_WORKERS:
         others(signum, deadline)
     for worker in workers:
-        worker.join(max(0.0, deadline - time.monotonic()))
+        while not settled(worker) and time.monotonic() < deadline:
+            worker.join(0.02)
+
+
+def sigterm_disposition(pid: int | None) -> str | None:
+    """What a process does with SIGTERM, from /proc (Linux): "caught", "ignored" or "default";
+    None where there is no /proc or the process has gone. troop's handlers set all three
+    signals alike, so SIGTERM tells for all of them."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return None
+    masks = dict(line.split(":", 1) for line in lines if line.startswith(("SigIgn", "SigCgt")))
+    bit = 1 << (signal.SIGTERM - 1)
+    if int(masks["SigCgt"], 16) & bit:
+        return "caught"
+    return "ignored" if int(masks["SigIgn"], 16) & bit else "default"
+
+
+def catches(pid: int | None) -> bool:
+    """Whether a worker has troop's handlers (from its first job on; True where that cannot be
+    seen). One that has none has run no job: a signal would only end it, and loky would kill
+    the others with it."""
+    return sigterm_disposition(pid) in ("caught", None)
+
+
+def settled(worker: multiprocessing.process.BaseProcess) -> bool:
+    """Whether a signalled worker is done: it has exited, or it is parked (ignores signals)."""
+    return worker.exitcode is not None or sigterm_disposition(worker.pid) == "ignored"
 
 
 def in_worker() -> bool:
@@ -168,16 +202,21 @@ def waits_for_shutdown() -> bool:
 
 @contextmanager
 def ignored() -> Iterator[None]:
-    """Ignore the three while the command reports an interrupt it is already stopping for (the
-    same Ctrl-C reaches a worker from the terminal and from its sweep)."""
+    """Drop the three while the command reports an interrupt it is already stopping for (the
+    same Ctrl-C reaches a worker from the terminal and from its sweep). Dropped by a handler,
+    not SIG_IGN, which marks a parked worker (`settled`)."""
     if not on_main_thread():
         yield
         return
-    previous = {signum: signal.signal(signum, signal.SIG_IGN) for signum in HANDLED}
+    previous = {signum: signal.signal(signum, dropped) for signum in HANDLED}
     try:
         yield
     finally:
         restore(previous)
+
+
+def dropped(signum: int, frame: FrameType | None) -> None:
+    """A signal taken and dropped (`ignored`)."""
 
 
 def restore(previous: dict[signal.Signals, Any]) -> None:
@@ -186,29 +225,49 @@ def restore(previous: dict[signal.Signals, Any]) -> None:
 
 
 def end_job() -> None:
-    """After a sweep job in a local pool's worker process: between jobs a signal ends the worker
-    as it did before troop's handlers (its sweep is stopping). What `started` unblocked is
-    blocked again (in a Ray worker, which keeps troop's handlers)."""
+    """After a sweep job in a local pool's worker process: between jobs a signal parks the
+    worker (`between_jobs`: its sweep is stopping). What `started` unblocked is blocked again
+    (in a Ray worker, which keeps troop's handlers)."""
     if not on_main_thread():
         return
     if multiprocessing.parent_process() is not None:
         for signum in HANDLED:
-            signal.signal(signum, signal.SIG_DFL)
+            signal.signal(signum, between_jobs)
     while UNBLOCKED:
         signal.pthread_sigmask(signal.SIG_BLOCK, UNBLOCKED.pop())
 
 
 def end_worker(message: str, code: int) -> NoReturn:
-    """A worker whose job was interrupted: say so and exit (a local Ray's worker: wait to be shut
-    down), its sweep is stopping."""
+    """A worker whose job was interrupted: say so, then wait to be torn down (`park`; a local
+    Ray's worker: to be shut down), its sweep is stopping."""
     for signum in HANDLED:
-        signal.signal(signum, signal.SIG_IGN)
+        signal.signal(signum, dropped)  # not yet SIG_IGN: its sweep would take it as done
     sys.stdout.flush()
     sys.stderr.flush()
     os.write(sys.stderr.fileno(), f"{message}\n".encode())  # one write: workers share stderr
     logging.shutdown()  # the job's run.log
     while waits_for_shutdown():  # its CPU stays taken: Ray starts no other job on it
         time.sleep(60)
+    park(code)
+
+
+def between_jobs(signum: int, frame: FrameType | None) -> NoReturn:
+    """A local pool's worker signalled between jobs: its sweep is stopping, so it starts no
+    other job (`park`)."""
+    park(128 + signum)
+
+
+def park(code: int) -> NoReturn:
+    """A pool worker done with its files: ignore the three signals (what its sweep's `settled`
+    sees) and wait for the pool's teardown (at most PARKED_SECONDS, or until the sweep is gone),
+    then exit with `code`. Without /proc the sweep waits for exits instead: exit now."""
+    for signum in HANDLED:
+        signal.signal(signum, signal.SIG_IGN)
+    sweep, deadline = os.getppid(), time.monotonic() + PARKED_SECONDS
+    while sigterm_disposition(os.getpid()) is not None and os.getppid() == sweep:
+        if time.monotonic() > deadline:
+            break
+        time.sleep(0.05)
     os._exit(code)
 
 

@@ -4,7 +4,10 @@ signal's name as the reason, and give the exit status 128 + its number."""
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import signal
+import time
 from collections.abc import Callable, Iterator
 
 import pytest
@@ -135,3 +138,37 @@ def test_the_interrupt_behind_a_failed_cleanup_is_found(monkeypatch: pytest.Monk
     assert signals.interrupt_behind(ValueError("no signal behind it")) is None
     monkeypatch.setattr(signals, "RAISED", [])
     assert signals.interrupt_behind(AttributeError()) is None  # no signal was raised
+
+
+def test_the_disposition_of_sigterm_is_read_from_proc(handlers: None) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    assert signals.sigterm_disposition(os.getpid()) == "default"
+    with signals.ignored():  # drops by a handler: not the parked worker's SIG_IGN
+        assert signals.sigterm_disposition(os.getpid()) == "caught"
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    assert signals.sigterm_disposition(os.getpid()) == "ignored"
+    assert signals.sigterm_disposition(2**22 + 1) is None  # beyond Linux's largest pid
+
+
+def parked_worker() -> None:
+    signals.park(3)
+
+
+def test_a_parked_worker_is_settled_and_waits_for_its_pools_teardown() -> None:
+    """A worker done with its files ignores signals and stays (loky would kill its other
+    workers on an exit); its sweep sees it as settled and tears it down."""
+    worker = multiprocessing.get_context("spawn").Process(target=parked_worker)
+    worker.start()
+    try:
+        deadline = time.monotonic() + 60
+        while not signals.settled(worker):
+            assert time.monotonic() < deadline, "the worker did not park within 60 s"
+            worker.join(0.05)
+        os.kill(worker.pid, signal.SIGTERM)  # ignored
+        worker.join(0.5)
+        assert worker.exitcode is None
+        assert not signals.catches(worker.pid)  # a sweep's signal would not be sent to it again
+    finally:
+        worker.kill()
+        worker.join()
+    assert worker.exitcode == -signal.SIGKILL
