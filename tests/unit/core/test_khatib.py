@@ -148,6 +148,10 @@ def test_every_terms_gradient_is_the_central_difference_of_its_potential(
     assume(disc.min() > 2 * RHO_FLOOR * config.rho_0)
     assume(apart.min() > 2 * RHO_FLOOR * config.rho_0_neighbour)
     assume(np.linalg.norm(positions - targets, axis=1).min() > 0.1)
+    # U is C1 but not C2 where rho = rho_0: a central difference of step h across it is off by
+    # about h U'' (2.5e-5 for two neighbours at rho_0 = 0.375): keep h's stencil off it
+    assume(np.abs(disc - config.rho_0).min() > 1e-3)
+    assume(np.abs(apart - config.rho_0_neighbour).min() > 1e-3)
     world = exact(Obstacles(centres, np.ones(3), widths))
 
     def potentials(x: np.ndarray) -> np.ndarray:  # (4, m): each term's U
