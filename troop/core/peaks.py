@@ -60,20 +60,53 @@ def peaks_on_contour(
     (z = a . [u; 1], from float64) are rounded to float32, and each peak's relative error stays
     below (sum |a| + 1) 2^-22.
     """
-    m, n = len(centres), len(directions)
     if len(owner) == 0:
-        return np.zeros((m, n), dtype)
-    affine, lowest = exponents(centres, radius, owner, peaks, widths, weights)
-    floor = EXPONENT_FLOOR if np.any(lowest < EXPONENT_FLOOR) else None
-    basis = contour_basis(directions, dtype)
-    affine = affine.astype(dtype, copy=False)
+        return np.zeros((len(centres), len(directions)), dtype)
+    cuts = block_cuts(owner, len(directions))
+    return peaks_in_blocks(
+        centres, directions, radius, owner, peaks, widths, weights, combine, dtype, cuts
+    )
+
+
+def block_cuts(owner: np.ndarray, n: int) -> np.ndarray:
+    """(B + 1,) edges of blocks of about BLOCK_VALUES // n peak rows that never split an
+    owner's peaks: the first owner start at or after each multiple of the block."""
     starts = np.flatnonzero(np.diff(owner, prepend=-1))  # first peak of each owner
     block = max(1, BLOCK_VALUES // n)
-    bounds = np.append(starts, len(owner))  # block edges: the first group start at or after each
-    cuts = np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
+    bounds = np.append(starts, len(owner))
+    return np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
+
+
+def peaks_in_blocks(
+    centres: np.ndarray,
+    directions: np.ndarray,
+    radius: float,
+    owner: np.ndarray,
+    peaks: np.ndarray,
+    widths: np.ndarray,
+    weights: np.ndarray,
+    combine: ObstacleCombine,
+    dtype: type,
+    cuts: np.ndarray,
+    floor_by_block: bool = False,
+) -> np.ndarray:
+    """`peaks_on_contour` (K >= 1 peaks) in the blocks between the (B + 1,) `cuts` (rows of
+    peaks, never splitting an owner's), each block one matmul and one exponential. Exponents
+    are floored at EXPONENT_FLOOR in every block if a peak needs it (floor_by_block: in the
+    blocks that hold one)."""
+    affine, lowest = exponents(centres, radius, owner, peaks, widths, weights)
+    low = lowest < EXPONENT_FLOOR
+    if floor_by_block:
+        floored = np.logical_or.reduceat(low, cuts[:-1])
+    else:
+        floored = np.full(len(cuts) - 1, np.any(low))
+    basis = contour_basis(directions, dtype)
+    affine = affine.astype(dtype, copy=False)
+    m = len(centres)
     if combine is ObstacleCombine.max:
-        return largest_peaks(affine, basis, floor, owner, starts, cuts, m)
-    return summed_peaks(affine, basis, floor, owner, cuts, m)
+        starts = np.flatnonzero(np.diff(owner, prepend=-1))
+        return largest_peaks(affine, basis, floored, owner, starts, cuts, m)
+    return summed_peaks(affine, basis, floored, owner, cuts, m)
 
 
 def exponents(
@@ -106,7 +139,7 @@ def contour_basis(directions: np.ndarray, dtype: type) -> np.ndarray:
 def summed_peaks(
     affine: np.ndarray,
     basis: np.ndarray,
-    floor: float | None,
+    floored: np.ndarray,
     owner: np.ndarray,
     cuts: np.ndarray,
     m: int,
@@ -124,10 +157,10 @@ def summed_peaks(
         blocks = cuts[start : start + per_chunk + 1].tolist()
         lo, hi = blocks[0], blocks[-1]
         chunk = SCRATCH.take(hi - lo, n, basis.dtype)
-        for a, b in itertools.pairwise(blocks):
-            z = matmul_rows(affine[a:b], basis, out=chunk[a - lo : b - lo])
-            if floor is not None:
-                np.maximum(z, floor, out=z)
+        for b, (a, c) in enumerate(itertools.pairwise(blocks), start):
+            z = matmul_rows(affine[a:c], basis, out=chunk[a - lo : c - lo])
+            if floored[b]:
+                np.maximum(z, EXPONENT_FLOOR, out=z)
             np.exp(z, out=z)
         low, high = int(owner[lo]), int(owner[hi - 1]) + 1  # the chunk's vehicles
         csr_matvecs(  # cost[low:high] += members @ chunk, row i adding its peaks in order
@@ -146,7 +179,7 @@ def summed_peaks(
 def largest_peaks(
     affine: np.ndarray,
     basis: np.ndarray,
-    floor: float | None,
+    floored: np.ndarray,
     owner: np.ndarray,
     starts: np.ndarray,
     cuts: np.ndarray,
@@ -157,11 +190,11 @@ def largest_peaks(
     rows = owner[starts]
     groups = np.searchsorted(starts, cuts)  # the owners of block b: groups[b] to groups[b + 1]
     buffer = np.empty((np.diff(cuts).max(), basis.shape[1]), dtype=basis.dtype)
-    for (lo, hi), (first, last) in zip(
-        itertools.pairwise(cuts), itertools.pairwise(groups), strict=True
+    for b, ((lo, hi), (first, last)) in enumerate(
+        zip(itertools.pairwise(cuts), itertools.pairwise(groups), strict=True)
     ):
         z = matmul_rows(affine[lo:hi], basis, out=buffer[: hi - lo])
-        if floor is not None:
-            np.maximum(z, floor, out=z)
+        if floored[b]:
+            np.maximum(z, EXPONENT_FLOOR, out=z)
         cost[rows[first:last]] = np.exp(np.maximum.reduceat(z, starts[first:last] - lo, axis=0))
     return cost

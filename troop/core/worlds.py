@@ -36,7 +36,7 @@ from troop.core.peaks import (
     EXPONENT_FLOOR,
     contour_basis,
     exponents,
-    peaks_on_contour,
+    peaks_in_blocks,
 )
 from troop.core.planners.base import CostTerms, Planner
 from troop.core.planners.contour import ContourPlanner, goal_cost, neighbour_pairs
@@ -165,30 +165,32 @@ def peaks_by_world(
     dtype: type = np.float64,
 ) -> np.ndarray:
     """`peaks_on_contour` over a flattened troop (owner (K,) sorted rows) -> (R, N), each world's
-    rows as its own call gives them: worlds of two rows or more in calls of whole worlds (their
-    matmul rows are those of any M >= 2 matmul), worlds of a single peak row together as a
-    stack of 1-row matmuls (the path their own call takes)."""
-    cost: np.ndarray = np.zeros((len(positions), len(directions)), dtype)  # as peaks_on_contour
+    rows as its own call gives them: worlds of two rows or more in blocks of whole worlds (their
+    matmul rows are those of any M >= 2 matmul; each world's own call is one block), worlds of
+    a single peak row together as a stack of 1-row matmuls (the path their own call takes)."""
     counts = np.bincount(owner // m, minlength=len(positions) // m)
     edges = np.concatenate([[0], np.cumsum(counts)])
-    multi = np.flatnonzero(counts[owner // m] > 1)  # the rows of worlds of two rows or more
-    multi_owner = owner[multi]  # sorted, as owner
-    for first, end in world_chunks(
-        np.where(counts == 1, 0, counts), BLOCK_VALUES // len(directions)
-    ):
-        lo, hi = first * m, end * m
-        k = multi[np.searchsorted(multi_owner, lo) : np.searchsorted(multi_owner, hi)]
-        cost[lo:hi] = peaks_on_contour(
-            positions[lo:hi],
+    multi = np.flatnonzero(np.take(counts > 1, owner // m))  # the rows of worlds of 2 or more
+    if len(multi):
+        several = np.where(counts > 1, counts, 0)
+        before = np.concatenate([[0], np.cumsum(several)])  # multi rows before each world
+        chunks = world_chunks(several, BLOCK_VALUES // len(directions))
+        cuts = before[[first for first, _ in chunks] + [chunks[-1][1]]]
+        cost = peaks_in_blocks(
+            positions,
             directions,
             radius,
-            owner[k] - lo,
-            peaks[k],
-            widths[k],
-            weights[k],
+            np.take(owner, multi),
+            np.take(peaks, multi, axis=0),
+            np.take(widths, multi),
+            np.take(weights, multi),
             combine,
             dtype,
+            cuts,
+            floor_by_block=True,  # each chunk of worlds as its own call
         )
+    else:
+        cost = np.zeros((len(positions), len(directions)), dtype)  # as peaks_on_contour
     single = edges[np.flatnonzero(counts == 1)]  # the one peak row of each such world
     if len(single):
         affine, lowest = exponents(

@@ -129,19 +129,29 @@ def test_world_chunks_are_the_greedy_runs(counts: list[int], limit: int) -> None
     assert world_chunks(np.array(counts, dtype=np.intp), limit) == greedy_chunks(counts, limit)
 
 
+SMALL = np.array([0, 1, 2, 5, 1, 1, 3, 0, 4])  # worlds of 0, 1 and more peak rows
+MANY = np.random.default_rng(3).integers(0, 7, size=1500)  # ~4,500 rows: blocks of 3,640
+
+
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_peaks_by_world_are_each_worlds_own_call(dtype: type) -> None:
+@pytest.mark.parametrize("combine", list(ObstacleCombine))
+@pytest.mark.parametrize("counts", [SMALL, MANY], ids=["one block", "blocks of worlds"])
+def test_peaks_by_world_are_each_worlds_own_call(
+    dtype: type, combine: ObstacleCombine, counts: np.ndarray
+) -> None:
+    """Also with the exponent floor needed in one world only (its peaks far away)."""
     rng = np.random.default_rng(7)
-    m, counts = 3, np.array([0, 1, 2, 5, 1, 1, 3, 0, 4])  # worlds of 0, 1 and more peak rows
+    m = 3
     positions = rng.normal(size=(m * len(counts), 2))
     owner = np.concatenate(
         [np.sort(rng.integers(w * m, (w + 1) * m, size=c)) for w, c in enumerate(counts)]
     )
     peaks = positions[owner] + rng.normal(size=(len(owner), 2))
     widths, weights = rng.uniform(0.5, 2.0, len(owner)), rng.uniform(1.0, 8.0, len(owner))
+    far = slice(int(np.sum(counts[:3])), int(np.sum(counts[:4])))  # world 3's peaks
+    peaks[far] += 100.0  # exponents near -10,000: below EXPONENT_FLOOR
     angles = np.arange(36) * (2 * np.pi / 36)
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    combine = ObstacleCombine.sum
     got = peaks_by_world(
         positions, m, directions, 1.0, owner, peaks, widths, weights, combine, dtype
     )
