@@ -1,6 +1,6 @@
 """Benchmark: the same sweep of two_groups with the basic, the joblib and the batched launcher.
 
-    python benchmarks/sweep_launchers.py [--runs 40] [--worlds 256] [override ...]
+    python benchmarks/sweep_launchers.py [--runs 40] [--worlds 256] [--worlds-only] [override ...]
 
 Prints, for the default recording and for record=none, each launcher's wall time and per-run
 overhead (the core-seconds a sweep spends outside its runs' own wall time, `run.json`; for the
@@ -107,10 +107,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=40)
     parser.add_argument("--worlds", type=int, default=256)
+    parser.add_argument("--worlds-only", action="store_true", help="the simulator's lines only")
     parser.add_argument("overrides", nargs="*", default=["scenario=two_groups"])
     args = parser.parse_args()
     worlds_rate(args.worlds)
-    launchers(args.runs, args.overrides)
+    if not args.worlds_only:
+        launchers(args.runs, args.overrides)
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ Shapes: centres (m, D), directions (N, D), in any dimension D.
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numpy as np
@@ -131,9 +132,18 @@ def exponents(
     return affine, affine[:, dims] - 2.0 * radius * np.sqrt(squared) * inv_v2  # offset - |slope|
 
 
-def contour_basis(directions: np.ndarray, dtype: type) -> np.ndarray:
-    """(D+1, N) [u; 1] of the (N, D) directions in `dtype`: an exponent is affine @ basis."""
-    return np.vstack([directions.T, np.ones(len(directions))]).astype(dtype, copy=False)
+def contour_basis(directions: np.ndarray, dtype: type | np.dtype) -> np.ndarray:
+    """(D+1, N) [u; 1] of the (N, D) directions in `dtype`: an exponent is affine @ basis.
+    Read-only, built once per directions and dtype (a step asks for it three times)."""
+    return basis_of(directions.tobytes(), directions.shape, directions.dtype.str, np.dtype(dtype))
+
+
+@functools.lru_cache(maxsize=64)
+def basis_of(raw: bytes, shape: tuple[int, ...], kind: str, dtype: np.dtype) -> np.ndarray:
+    directions = np.frombuffer(raw, dtype=kind).reshape(shape)
+    basis = np.vstack([directions.T, np.ones(len(directions))]).astype(dtype, copy=False)
+    basis.setflags(write=False)
+    return basis
 
 
 def summed_peaks(

@@ -22,7 +22,7 @@ from troop.config.schema import (
     SampledPlannerConfig,
 )
 from troop.core.geometry import matmul_rows, squared_norms
-from troop.core.peaks import peaks_on_contour
+from troop.core.peaks import contour_basis, peaks_on_contour
 from troop.core.planners.base import Contour, CostTerms, Plan, TroopRules
 from troop.core.proximity import Proximity
 from troop.core.sensing import KnownObstacles, Perception
@@ -53,8 +53,7 @@ def goal_cost(
     affine[:, :dims] = 2.0 * radius * d
     affine[:, dims] = np.einsum("ij,ij->i", d, d) + radius**2
     affine *= weight if kind is GoalCost.squared else weight**2
-    basis = np.vstack([directions.T, np.ones(len(directions))])
-    cost = matmul_rows(affine.astype(dtype, copy=False), basis.astype(dtype, copy=False))
+    cost = matmul_rows(affine.astype(dtype, copy=False), contour_basis(directions, dtype))
     np.maximum(cost, 0.0, out=cost)
     return cost if kind is GoalCost.squared else np.sqrt(cost, out=cost)
 
