@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 
 from troop.core.geometry import squared_norms
 
-SKIN = 0.25  # a tree search reaches this fraction farther, so that later poses can filter it
+SKIN = 0.5  # a tree search reaches this fraction farther, so that later poses can filter it
 APART = 1e12  # the world coordinate's unit: beyond any radius or workspace (exact up to 3e7 worlds)
 MARGIN = 1e-6  # widens the reach of a moved pose's search against rounding
 DENSE = 16  # worlds of at most this many vehicles find their nearest pair over all pairs
