@@ -8,7 +8,7 @@ arrived or max_steps), so every world yields exactly the StepRecords `troop.core
 yields for it alone (`batchable` says which runs this holds for).
 
 Bit-identity: a row of an M >= 2 matmul is the same whatever M, but a 1-row matmul takes
-another BLAS path: kernel calls hold whole worlds, and the worlds with a single peak row are
+another BLAS path: the kernel's blocks hold whole worlds, and the worlds with a single peak row are
 evaluated as a stack of 1-row matmuls, as their runs alone are (`peaks_by_world`). Sums keep
 each run's order (pairs sorted by world, then vehicle).
 """
