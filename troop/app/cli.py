@@ -27,6 +27,8 @@ from troop.errors import UserError
 from troop.log_contract import COMPLETE, DONE_FILE, LOG_FILE
 from troop.record.mcap.recorder import logged_status
 
+signals.take_over_pool_worker()  # a joblib worker unpickling its first job imports this
+
 
 def fail(message: str, code: int = 2) -> NoReturn:
     say(f"troop: error: {message}")

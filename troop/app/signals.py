@@ -230,9 +230,7 @@ def end_job() -> None:
     (in a Ray worker, which keeps troop's handlers)."""
     if not on_main_thread():
         return
-    if multiprocessing.parent_process() is not None:
-        for signum in HANDLED:
-            signal.signal(signum, between_jobs)
+    take_over_pool_worker()
     while UNBLOCKED:
         signal.pthread_sigmask(signal.SIG_BLOCK, UNBLOCKED.pop())
 
@@ -249,6 +247,15 @@ def end_worker(message: str, code: int) -> NoReturn:
     while waits_for_shutdown():  # its CPU stays taken: Ray starts no other job on it
         time.sleep(60)
     park(code)
+
+
+def take_over_pool_worker() -> None:
+    """In a local pool's worker process (joblib's loky), from troop's import on (its first job)
+    and between jobs: a signal parks it (`between_jobs`). Left to the default, a worker set up
+    for its first job would die of it and loky would kill the others with it."""
+    if on_main_thread() and multiprocessing.parent_process() is not None:
+        for signum in HANDLED:
+            signal.signal(signum, between_jobs)
 
 
 def between_jobs(signum: int, frame: FrameType | None) -> NoReturn:

@@ -172,3 +172,29 @@ def test_a_parked_worker_is_settled_and_waits_for_its_pools_teardown() -> None:
         worker.kill()
         worker.join()
     assert worker.exitcode == -signal.SIGKILL
+
+
+def worker_importing_troop() -> None:
+    import troop.app.cli  # noqa: F401  (as a joblib worker unpickling its first job)
+
+    time.sleep(60)
+
+
+def test_a_pool_worker_that_imported_troop_parks_on_a_signal() -> None:
+    """From troop's import on (a worker setting up its first job), a signal parks a pool worker
+    instead of ending it: loky would kill the others with it, cutting their files short."""
+    worker = multiprocessing.get_context("spawn").Process(target=worker_importing_troop)
+    worker.start()
+    try:
+        deadline = time.monotonic() + 60
+        while signals.sigterm_disposition(worker.pid) != "caught":
+            assert time.monotonic() < deadline, "troop's import set no handler within 60 s"
+            worker.join(0.05)
+        os.kill(worker.pid, signal.SIGTERM)
+        while not signals.settled(worker):
+            assert time.monotonic() < deadline, "the worker did not park within 60 s"
+            worker.join(0.05)
+        assert worker.exitcode is None  # parked, not ended by the signal
+    finally:
+        worker.kill()
+        worker.join()
