@@ -271,9 +271,8 @@ def park(code: int) -> NoReturn:
     for signum in HANDLED:
         signal.signal(signum, signal.SIG_IGN)
     sweep, deadline = os.getppid(), time.monotonic() + PARKED_SECONDS
-    while sigterm_disposition(os.getpid()) is not None and os.getppid() == sweep:
-        if time.monotonic() > deadline:
-            break
+    seen = sigterm_disposition(os.getpid()) is not None  # what its sweep can see
+    while seen and os.getppid() == sweep and time.monotonic() < deadline:
         time.sleep(0.05)
     os._exit(code)
 

@@ -48,6 +48,7 @@ def peaks_on_contour(
     weights: np.ndarray,
     combine: ObstacleCombine,
     dtype: type = np.float64,
+    cuts: np.ndarray | None = None,
 ) -> np.ndarray:
     """Gaussian peaks c exp(-||x - x_s||^2 / v^2) at contour points x = p_i + r u_m -> (m, N).
 
@@ -55,59 +56,38 @@ def peaks_on_contour(
     owner (K,) sorted ascending, peaks (K, D) x_s, widths (K,) v, weights (K,) c > 0. A vehicle's
     peaks are summed (eq. 12) or the largest is taken (Passino); a vehicle with none scores 0.
     The exponent is affine in u: ln c - (||d||^2 + r^2)/v^2 - (2 r / v^2) d.u with d = p - x_s.
-    Exponents and exponentials are computed in cache-sized blocks that never split a vehicle's
-    peaks; the sum is a sparse pass per chunk of blocks adding each vehicle's peaks in order. With
-    dtype=float32 the per-point work runs in single precision: the exponent's coefficients
-    (z = a . [u; 1], from float64) are rounded to float32, and each peak's relative error stays
-    below (sum |a| + 1) 2^-22.
+    Exponents and exponentials are computed in blocks of peak rows between the (B + 1,) `cuts`
+    (None: cache-sized, `block_cuts`), which never split a vehicle's peaks, each one matmul and
+    one exponential (floored at EXPONENT_FLOOR in a block where a peak needs it); the sum is a
+    sparse pass per chunk of blocks adding each vehicle's peaks in order. With dtype=float32
+    the per-point work runs in single precision: the exponent's coefficients (z = a . [u; 1],
+    from float64) are rounded to float32, and each peak's relative error stays below
+    (sum |a| + 1) 2^-22.
     """
     if len(owner) == 0:
         return np.zeros((len(centres), len(directions)), dtype)
-    cuts = block_cuts(owner, len(directions))
-    return peaks_in_blocks(
-        centres, directions, radius, owner, peaks, widths, weights, combine, dtype, cuts
-    )
+    cuts = block_cuts(owner, len(directions)) if cuts is None else cuts
+    affine, lowest = exponents(centres, radius, owner, peaks, widths, weights)
+    floored = np.logical_or.reduceat(lowest < EXPONENT_FLOOR, cuts[:-1])  # (B,) per block
+    basis = contour_basis(directions, dtype)
+    affine = affine.astype(dtype, copy=False)
+    if combine is ObstacleCombine.max:
+        return largest_peaks(affine, basis, floored, owner, cuts, len(centres))
+    return summed_peaks(affine, basis, floored, owner, cuts, len(centres))
+
+
+def owner_starts(owner: np.ndarray) -> np.ndarray:
+    """The first peak row of each owner in the sorted (K,) `owner`."""
+    return np.flatnonzero(np.diff(owner, prepend=-1))
 
 
 def block_cuts(owner: np.ndarray, n: int) -> np.ndarray:
     """(B + 1,) edges of blocks of about BLOCK_VALUES // n peak rows that never split an
     owner's peaks: the first owner start at or after each multiple of the block."""
-    starts = np.flatnonzero(np.diff(owner, prepend=-1))  # first peak of each owner
+    starts = owner_starts(owner)
     block = max(1, BLOCK_VALUES // n)
     bounds = np.append(starts, len(owner))
     return np.unique(bounds[np.searchsorted(starts, np.arange(0, len(owner) + block, block))])
-
-
-def peaks_in_blocks(
-    centres: np.ndarray,
-    directions: np.ndarray,
-    radius: float,
-    owner: np.ndarray,
-    peaks: np.ndarray,
-    widths: np.ndarray,
-    weights: np.ndarray,
-    combine: ObstacleCombine,
-    dtype: type,
-    cuts: np.ndarray,
-    floor_by_block: bool = False,
-) -> np.ndarray:
-    """`peaks_on_contour` (K >= 1 peaks) in the blocks between the (B + 1,) `cuts` (rows of
-    peaks, never splitting an owner's), each block one matmul and one exponential. Exponents
-    are floored at EXPONENT_FLOOR in every block if a peak needs it (floor_by_block: in the
-    blocks that hold one)."""
-    affine, lowest = exponents(centres, radius, owner, peaks, widths, weights)
-    low = lowest < EXPONENT_FLOOR
-    if floor_by_block:
-        floored = np.logical_or.reduceat(low, cuts[:-1])
-    else:
-        floored = np.full(len(cuts) - 1, np.any(low))
-    basis = contour_basis(directions, dtype)
-    affine = affine.astype(dtype, copy=False)
-    m = len(centres)
-    if combine is ObstacleCombine.max:
-        starts = np.flatnonzero(np.diff(owner, prepend=-1))
-        return largest_peaks(affine, basis, floored, owner, starts, cuts, m)
-    return summed_peaks(affine, basis, floored, owner, cuts, m)
 
 
 def exponents(
@@ -191,12 +171,12 @@ def largest_peaks(
     basis: np.ndarray,
     floored: np.ndarray,
     owner: np.ndarray,
-    starts: np.ndarray,
     cuts: np.ndarray,
     m: int,
 ) -> np.ndarray:
     """(m, N) each vehicle's largest peak (Passino), block by block (`cuts`)."""
     cost = np.zeros((m, basis.shape[1]), basis.dtype)
+    starts = owner_starts(owner)
     rows = owner[starts]
     groups = np.searchsorted(starts, cuts)  # the owners of block b: groups[b] to groups[b + 1]
     buffer = np.empty((np.diff(cuts).max(), basis.shape[1]), dtype=basis.dtype)

@@ -36,7 +36,7 @@ from troop.core.peaks import (
     EXPONENT_FLOOR,
     contour_basis,
     exponents,
-    peaks_in_blocks,
+    peaks_on_contour,
 )
 from troop.core.planners.base import CostTerms, Planner
 from troop.core.planners.contour import ContourPlanner, goal_cost, neighbour_pairs
@@ -171,26 +171,21 @@ def peaks_by_world(
     counts = np.bincount(owner // m, minlength=len(positions) // m)
     edges = np.concatenate([[0], np.cumsum(counts)])
     multi = np.flatnonzero(np.take(counts > 1, owner // m))  # the rows of worlds of 2 or more
-    if len(multi):
-        several = np.where(counts > 1, counts, 0)
-        before = np.concatenate([[0], np.cumsum(several)])  # multi rows before each world
-        chunks = world_chunks(several, BLOCK_VALUES // len(directions))
-        cuts = before[[first for first, _ in chunks] + [chunks[-1][1]]]
-        cost = peaks_in_blocks(
-            positions,
-            directions,
-            radius,
-            np.take(owner, multi),
-            np.take(peaks, multi, axis=0),
-            np.take(widths, multi),
-            np.take(weights, multi),
-            combine,
-            dtype,
-            cuts,
-            floor_by_block=True,  # each chunk of worlds as its own call
-        )
-    else:
-        cost = np.zeros((len(positions), len(directions)), dtype)  # as peaks_on_contour
+    several = np.where(counts > 1, counts, 0)
+    before = np.concatenate([[0], np.cumsum(several)])  # multi rows before each world
+    chunks = world_chunks(several, BLOCK_VALUES // len(directions))
+    cost = peaks_on_contour(
+        positions,
+        directions,
+        radius,
+        np.take(owner, multi),
+        np.take(peaks, multi, axis=0),
+        np.take(widths, multi),
+        np.take(weights, multi),
+        combine,
+        dtype,
+        cuts=np.append(before[[first for first, _ in chunks]], before[-1]),  # whole worlds
+    )
     single = edges[np.flatnonzero(counts == 1)]  # the one peak row of each such world
     if len(single):
         affine, lowest = exponents(
