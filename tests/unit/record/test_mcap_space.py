@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -41,6 +41,8 @@ vectors = arrays(np.float64, (5, 3), elements=st.floats(-1, 1, allow_nan=False))
 
 @settings(max_examples=200, deadline=None)
 @given(vectors)
+@example(np.array([[-1.0, 1.24e-160, 1.24e-160], *[[1.24e-160] * 3] * 4]))  # squares subnormal
+@example(np.array([[-1.0, 3e-170, 0.0], [1.0, 3e-170, 3e-170], [1.0, 0.0, 0.0], *[[0.0] * 3] * 2]))
 def test_a_logged_heading_turns_x_onto_itself(raw):
     """Any unit heading: the quaternion is a unit one and turns +x onto the heading."""
     norms = np.linalg.norm(raw, axis=1, keepdims=True)

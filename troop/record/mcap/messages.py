@@ -183,11 +183,15 @@ POSE_LAYOUT = wire.layout(  # a foxglove.Pose entry of PosesInFrame.poses (field
 )
 
 
+TINY_SQUARE = 1e-300  # below it a sum of squares has lost digits (subnormal near 1e-308)
+
+
 def orientations(headings: np.ndarray) -> tuple[np.ndarray, ...]:
     """Quaternion columns (x, y, z, w) turning the +x axis onto each heading: (m,) angles (a
     yaw) or (m, 3) unit vectors u (the rotation by the half-way vector h = (x + u) / |x + u|:
     w = h_x, (x, y, z) = x cross h = (0, -h_z, h_y); u = -x turns by pi about z). 1 + u_x is
-    taken as (u_y^2 + u_z^2) / (1 - u_x) where u_x < 0, free of cancellation near -x."""
+    taken as (u_y^2 + u_z^2) / (1 - u_x) where u_x < 0, free of cancellation near -x; |h| by
+    hypot where u_y^2 + u_z^2 is too small to keep its digits (within 1e-150 of -x)."""
     zeros = np.zeros(len(headings))
     if headings.ndim == 1:
         half = 0.5 * headings
@@ -197,8 +201,13 @@ def orientations(headings: np.ndarray) -> tuple[np.ndarray, ...]:
     ahead = np.where(ux < 0.0, sideways / (1.0 - np.minimum(ux, 0.0)), 1.0 + ux)  # 1 + u_x
     norms = np.sqrt(ahead * ahead + sideways)
     back = norms == 0.0  # u = -x exactly: h = +y
-    scale = 1.0 / np.where(back, 1.0, norms)
+    tiny = (sideways < TINY_SQUARE) & ~back
+    scale = 1.0 / np.where(back | tiny, 1.0, norms)
     hx, hy, hz = ahead * scale, across[:, 0] * scale, across[:, 1] * scale
+    if tiny.any():
+        h = np.stack([ahead[tiny], across[tiny, 0], across[tiny, 1]], axis=1)
+        h /= np.hypot(h[:, 0], np.hypot(h[:, 1], h[:, 2]))[:, None]
+        hx[tiny], hy[tiny], hz[tiny] = h.T
     return zeros, 0.0 - hz, np.where(back, 1.0, hy), hx  # 0 - h_z: +0.0 where h_z is 0
 
 
