@@ -47,6 +47,23 @@ def read_bars(path: Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
     return steps, np.array(bars, dtype=np.float32)
 
 
+def step_rows(path: Path) -> dict[str, list[dict[str, Any]]]:
+    """Every row on the step timeline by entity, in step order: its step and its components'
+    values (what a file holds, whatever the blocks it was sent in)."""
+    rows: dict[str, list[dict[str, Any]]] = {}
+    for chunk in rr.chunk.RrdReader(path).stream().filter(has_timeline="step").to_chunks():
+        for row in chunk.to_record_batch().to_pylist():
+            kept = {k: v for k, v in row.items() if k == "step" or ":" in k}
+            rows.setdefault(chunk.entity_path, []).append(kept)
+    return {entity: sorted(found, key=lambda row: row["step"]) for entity, found in rows.items()}
+
+
+def step_chunks(path: Path, entity: str) -> int:
+    """How many chunks of `entity` are on the step timeline (how many blocks sent it)."""
+    chunks = rr.chunk.RrdReader(path).stream().filter(content=entity, has_timeline="step")
+    return len(chunks.to_chunks())
+
+
 def static_rows(path: Path, entity: str) -> list[dict[str, Any]]:
     """The static rows of `entity`, in the order they were written (the last one holds)."""
     chunks = rr.chunk.RrdReader(path).stream().filter(content=entity, is_static=True)

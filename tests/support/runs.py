@@ -102,9 +102,12 @@ def record(
     mcap: bool = False,
     also: Sequence[Recorder] = (),
     recording_id: str = "test",
+    block_bytes: int = 0,
 ) -> Run:
     """Run `config` and record it: run.rrd (`rrd`) and/or run.mcap (`mcap`, the log, closed
-    last) into `folder`, then the recorders in `also`, then a `Kept` recorder."""
+    last) into `folder`, then the recorders in `also`, then a `Kept` recorder. run.rrd's blocks
+    are `record.block_steps` steps each unless `block_bytes` says what they fill up to (the
+    CLI's: `troop.record.rerun.scale.BLOCK_BYTES`)."""
     scenario = build_scenario(config.scenario, config.seed)
     planner = make_planner(config.planner, scenario)
     header = make_header(config, scenario, planner, resolved, recording_id)
@@ -113,7 +116,7 @@ def record(
         from troop.record.rerun.recorder import RerunRecorder
 
         assert folder is not None
-        recorders.append(RerunRecorder(config.record, folder / RECORDING_FILE))
+        recorders.append(RerunRecorder(config.record, folder / RECORDING_FILE, block_bytes))
     kept = Kept()
     recorders += [*also, kept]
     log = None

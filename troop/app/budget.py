@@ -31,6 +31,7 @@ from troop.config.schema import (
 from troop.core.planners import decision_width
 from troop.core.scenario import max_steps_bound
 from troop.errors import UserError
+from troop.record.rerun.scale import BLOCK_BYTES, block_steps_bound
 
 FORCE = "TROOP_FORCE"  # =1: run even when the estimate exceeds the available memory
 
@@ -114,7 +115,10 @@ def estimate(config: Config) -> list[Term]:
     terms += world_terms(config, vehicles, obstacles)
     values = c * directions * 4  # goal, obstacle, neighbour, composite
     if record.rrd or record.viewer is not Viewer.none:
-        block = ("record.block_steps", min(record.block_steps, max_steps_bound(scenario)))
+        held = m * (8 * scenario.dimensions + 9) + values * 4  # a held step's bytes, at least
+        filled = BLOCK_BYTES if record.viewer is Viewer.none else 0
+        steps = block_steps_bound(record.block_steps, held, filled)
+        block = ("record.block_steps", min(steps, max_steps_bound(scenario)))
         terms += [
             Term(
                 f"Rerun: {c} cost vehicles x {directions} directions, blocks of {block[1]} steps",

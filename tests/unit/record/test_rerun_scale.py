@@ -5,16 +5,24 @@ final pose, trails of every j-th vehicle joining the drawn poses, cost vectors a
 from __future__ import annotations
 
 from itertools import pairwise
+from pathlib import Path
 
 import numpy as np
 import pytest
-from support.rrd import read, read_bars, read_points, verify
+from support.rrd import read, read_bars, read_points, step_chunks, step_rows, verify
 from support.runs import Run, composed, record
 
 from troop.config.schema import without_options_off
 from troop.errors import UserError
 from troop.log_contract import RECORDING_FILE
-from troop.record.rerun.scale import pose_every, stride, trailed
+from troop.record.rerun.scale import (
+    BLOCK_BYTES,
+    block_full,
+    block_steps_bound,
+    pose_every,
+    stride,
+    trailed,
+)
 
 
 @pytest.fixture(scope="module")
@@ -64,3 +72,28 @@ def test_record_every_is_logged_only_when_set() -> None:
 def test_a_bad_every_is_refused() -> None:
     with pytest.raises(UserError, match=r"record\.every"):
         composed("record.every=0")
+
+
+def test_a_block_takes_block_steps_then_fills_up_to_block_bytes() -> None:
+    assert not block_full(49, 10**9, 50, BLOCK_BYTES)  # never fewer than block_steps
+    assert not block_full(50, BLOCK_BYTES - 1, 50, BLOCK_BYTES)
+    assert block_full(50, BLOCK_BYTES, 50, BLOCK_BYTES)
+    assert block_full(7, 0, 7, 0)  # 0 bytes (a live viewer): exactly block_steps
+    assert block_steps_bound(50, 2**20, 8 * 2**20) == 50  # 8 steps fill it: block_steps rule
+    assert block_steps_bound(50, 1000, 8 * 2**20) == 8389  # ceil(8 MiB / 1000 B)
+    assert block_steps_bound(7, 1000, 0) == 7
+
+
+def test_a_file_alone_takes_a_small_troops_run_in_one_block_and_holds_the_same(
+    tmp_path: Path,
+) -> None:
+    config, resolved = composed("seed=3", "record.block_steps=7")
+    filled = record(config, resolved, tmp_path / "filled", rrd=True, block_bytes=BLOCK_BYTES)
+    exact = record(config, resolved, tmp_path / "exact", rrd=True)
+    assert filled.folder is not None and exact.folder is not None
+    files = filled.folder / RECORDING_FILE, exact.folder / RECORDING_FILE
+    verify(files[0])
+    # 221 poses of 4 vehicles and 4 cost vectors of 72 (about 4.7 kB a step) < BLOCK_BYTES
+    assert [step_chunks(f, "/world/vehicles") for f in files] == [1, 32]  # 221 = 31 x 7 + 4
+    assert [step_chunks(f, "/costs/0/composite") for f in files] == [1, 32]  # the last: 3
+    assert step_rows(files[0]) == step_rows(files[1])

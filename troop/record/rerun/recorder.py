@@ -1,8 +1,8 @@
 """`run.rrd`: the run as a Rerun recording with a default blueprint (the paper's Figs. 6-9).
 
 Timelines `step` (k) and `sim_time` (k dt). Static entities are logged once at the start
-(`static`), the rest is sent as columns, `block_steps` steps at a time; poses for every vehicle
-(a large troop's at every k-th step, trails of some: `scale`), costs for the header's
+(`static`), the rest is sent as columns, a block of steps at a time (`scale`); poses for every
+vehicle (a large troop's at every k-th step, trails of some: `scale`), costs for the header's
 `cost_vehicles` only, at every step.
 
   /world                       flips y (2-D views draw y down): the space of the map view
@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from troop.config.schema import RecordConfig
+from troop.config.schema import RecordConfig, Viewer
 from troop.core.geometry import sample_contour
 from troop.core.space import heading_vectors
 from troop.core.state import StepRecord
@@ -57,7 +57,7 @@ from troop.record.rerun.drawing import drawings
 from troop.record.rerun.known import KnownLayer
 from troop.record.rerun.layer import Layer, Send
 from troop.record.rerun.moving import MovingLayer
-from troop.record.rerun.scale import pose_every, trailed
+from troop.record.rerun.scale import BLOCK_BYTES, block_full, pose_every, trailed
 from troop.record.rerun.sensing import RangeLayer
 from troop.record.rerun.sinks import sinks
 from troop.record.rerun.static import log_cost_styles, log_status, log_styles, log_world
@@ -80,6 +80,12 @@ class PendingStep:
     chosen: np.ndarray | None  # (c,)
     min_separation: float
 
+    @property
+    def nbytes(self) -> int:
+        """What holding it takes (its arrays)."""
+        arrays = (self.positions, self.headings, self.arrived, self.costs, self.chosen)
+        return sum(a.nbytes for a in arrays if a is not None)
+
 
 def optional_layers(header: RunHeader, send: Send) -> list[Layer]:
     """The parts of the recording whose options are on (`layer`): moving obstacles, the sensing
@@ -97,11 +103,16 @@ def optional_layers(header: RunHeader, send: Send) -> list[Layer]:
 class RerunRecorder:
     """Streams a run to `path` (an .rrd) and/or a live viewer (`record.viewer`)."""
 
-    def __init__(self, record: RecordConfig, path: Path | None) -> None:
+    def __init__(
+        self, record: RecordConfig, path: Path | None, block_bytes: int = BLOCK_BYTES
+    ) -> None:
+        """`block_bytes`: what a block to a file alone fills up to (`scale`)."""
         self.settings = record
         self.path = path
         self.block_steps = max(record.block_steps, 1)
+        self.block_bytes = block_bytes if record.viewer is Viewer.none else 0
         self.pending: list[PendingStep] = []
+        self.held = 0  # the pending steps' bytes
         self.previous: PendingStep | None = None  # the last step sent (for arrivals)
         self.trail_end: np.ndarray | None = None  # (t, D) the trailed vehicles' last drawn pose
         self.layers: list[Layer] = []  # the optional parts (`optional_layers`), from start on
@@ -151,9 +162,10 @@ class RerunRecorder:
             step.min_separation,
         )
         self.pending.append(pending)
+        self.held += pending.nbytes
         for layer in self.layers:
             layer.keep(step)
-        if len(self.pending) >= self.block_steps:
+        if block_full(len(self.pending), self.held, self.block_steps, self.block_bytes):
             self.send_block()
 
     def close(self, outcome: RunOutcome) -> None:
@@ -172,7 +184,7 @@ class RerunRecorder:
     def send_block(self) -> None:
         """Send the pending steps: one block of columns per entity (the vehicles at the steps
         drawn, every `every`-th)."""
-        block, self.pending = self.pending, []
+        block, self.pending, self.held = self.pending, [], 0
         if not block:
             return
         steps = np.array([p.step for p in block])

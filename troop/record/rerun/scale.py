@@ -7,6 +7,11 @@ run.mcap (the source of truth); troops of up to VIEW_VEHICLES keep every step an
 - trails (`/world/trails`) of every j-th vehicle, j = ceil(m / VIEW_VEHICLES), joining the poses
   drawn: at most VIEW_VEHICLES trails (a software renderer draws some 500,000 segments, not the
   2,000,000 of 10,000 vehicles over 200 drawn steps).
+
+Everything per step is sent in blocks (`block_full`) of `record.block_steps` steps; to a file
+alone (no live viewer) a block takes more steps while they hold less than BLOCK_BYTES (poses and
+costs): a send costs about 0.3 ms whatever it holds, so a small troop's run goes in one or a few
+blocks, and a troop of about 300 vehicles or more (N = 72) in blocks of `block_steps` steps.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 VIEW_VEHICLES = 1000
+BLOCK_BYTES = 8 * 2**20  # a block for a file alone takes steps until they hold this much
 
 
 def stride(n_vehicles: int) -> int:
@@ -29,3 +35,14 @@ def pose_every(every: int | None, n_vehicles: int) -> int:
 def trailed(n_vehicles: int) -> np.ndarray:
     """(t,) the vehicles whose trails are drawn: 0, j, 2j, ..."""
     return np.arange(0, n_vehicles, stride(n_vehicles))
+
+
+def block_full(steps: int, held: int, block_steps: int, block_bytes: int) -> bool:
+    """Whether `steps` held steps of `held` bytes make a block: at least `block_steps` of them
+    holding at least `block_bytes` (0: exactly `block_steps`)."""
+    return steps >= block_steps and held >= block_bytes
+
+
+def block_steps_bound(block_steps: int, step_bytes: int, block_bytes: int) -> int:
+    """The most steps a block holds when each held step takes `step_bytes`."""
+    return max(block_steps, -(-block_bytes // max(step_bytes, 1)))
