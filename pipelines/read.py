@@ -36,6 +36,7 @@ from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Metadata, Sch
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap_protobuf.decoder import DecoderFactory
 
+from pipelines.pose_bytes import PoseMessage
 from troop.log_contract import (
     COMPLETE,
     CONFIG,
@@ -66,6 +67,7 @@ POSE_FIELDS = {  # what a pose is read from, per D: its position, then its headi
     3: (*POSITION, *ORIENTATION),
 }
 POSE_GETTERS = {d: attrgetter(*names) for d, names in POSE_FIELDS.items()}
+POSE_COLUMNS = {2: (0, 1, 5, 6), 3: tuple(range(7))}  # POSE_FIELDS among (x, y, z, qx, qy, qz, qw)
 POINT_GETTERS = {d: attrgetter(*POSITION[:d]) for d in POSE_FIELDS}  # an obstacle's centre
 
 
@@ -249,7 +251,7 @@ def finished(path: Path) -> bool:
 
 def decode(path: Path, file: Any, topics: tuple[str, ...]) -> tuple[LogHead, Iterator[Stamped]]:
     """A finished log's head, and its messages of `topics` in the order written."""
-    reader = make_reader(file, validate_crcs=True, decoder_factories=[DecoderFactory()])
+    reader = make_reader(file, validate_crcs=True)
     if reader.get_summary() is None:
         raise LogError(
             f"{path}: truncated (no summary section): the run was killed or the file was cut"
@@ -259,11 +261,31 @@ def decode(path: Path, file: Any, topics: tuple[str, ...]) -> tuple[LogHead, Ite
         for record in reader.iter_metadata()
     }
     status = metadata.get(STATUS, {"status": INCOMPLETE, "reason": f"no {STATUS}"})
-    messages = reader.iter_decoded_messages(topics=list(topics))  # log time: chunk by chunk
+    messages = reader.iter_messages(topics=list(topics))  # log time: chunk by chunk
+    decoders = Decoders(path)
     stamped = (
-        (message.log_time, channel.topic, decoded) for _, channel, message, decoded in messages
+        (message.log_time, channel.topic, decoders.message(channel, schema, message.data))
+        for schema, channel, message in messages
     )
     return log_head(path, metadata, status), stamped
+
+
+class Decoders:
+    """Each channel's protobuf decoder, made once; a poses message is kept as its bytes
+    (`pose_bytes.PoseMessage`: read in place where it has troop's layout)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.factory = DecoderFactory()
+        self.found: dict[int, Callable[[bytes], Any] | None] = {}
+
+    def message(self, channel: Channel, schema: Schema | None, data: bytes) -> Any:
+        if channel.id not in self.found:
+            self.found[channel.id] = self.factory.decoder_for(channel.message_encoding, schema)
+        decoder = self.found[channel.id]
+        if decoder is None:
+            raise LogError(f"{self.path}: {channel.topic} has no protobuf schema")
+        return PoseMessage(data, decoder) if channel.topic == POSES else decoder(data)
 
 
 def log_head(path: Path, metadata: dict[str, dict[str, Any]], status: dict[str, Any]) -> LogHead:
@@ -450,8 +472,7 @@ def salvaged(
 ) -> tuple[LogHead, Iterator[Stamped]]:
     """A salvaged log's head (incomplete, `truncated at step K (salvaged K steps)`) and its
     messages of `topics` in the order written."""
-    factory = DecoderFactory()
-    decoders: dict[int, Callable[[bytes], Any] | None] = {}
+    decoders = Decoders(path)
     k = found.poses() - 1
     if k < 0:
         raise LogError(f"{path}: truncated before the first step: nothing to salvage")
@@ -462,13 +483,8 @@ def salvaged(
             channel = found.channels.get(message.channel_id)
             if channel is None or channel.topic not in topics:
                 continue
-            if channel.id not in decoders:
-                schema = found.schemas.get(channel.schema_id)
-                decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
-            decode_message = decoders[channel.id]
-            if decode_message is None:
-                raise LogError(f"{path}: {channel.topic} has no protobuf schema")
-            yield message.log_time, channel.topic, decode_message(message.data)
+            schema = found.schemas.get(channel.schema_id)
+            yield message.log_time, channel.topic, decoders.message(channel, schema, message.data)
 
     return log_head(path, found.decoded_metadata(), status), messages()
 
@@ -479,9 +495,16 @@ def dimensions(world: dict[str, Any]) -> int:
 
 
 def pose_array(message: Any, dims: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """A PosesInFrame message of a D-dimensional run -> (m, D) positions and the headings its
-    quaternions turn +x onto (`quaternion_headings`): (m,) angles in the plane, (m, 3) unit
-    vectors in 3-D. One attribute getter per pose, of only the fields D needs."""
+    """A PosesInFrame message of a D-dimensional run (decoded, or a `PoseMessage`) -> (m, D)
+    positions and the headings its quaternions turn +x onto (`quaternion_headings`): (m,)
+    angles in the plane, (m, 3) unit vectors in 3-D. troop's pose entries are read in place;
+    any other message with one attribute getter per pose, of only the fields D needs."""
+    if isinstance(message, PoseMessage):
+        columns = message.columns()  # (m, 7) x, y, z, qx, qy, qz, qw
+        if columns is not None:
+            flat = columns[:, list(POSE_COLUMNS[dims])]
+            return flat[:, :dims], quaternion_headings(flat[:, dims:])
+        message = message.decoded()
     width = len(POSE_FIELDS[dims])
     flat = np.array(list(map(POSE_GETTERS[dims], message.poses)), dtype=float).reshape(-1, width)
     return flat[:, :dims], quaternion_headings(flat[:, dims:])

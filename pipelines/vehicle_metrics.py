@@ -20,6 +20,7 @@ from pipelines.read import LoggedPose, LogHead, unpacked
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
 SLACK = 1e-9  # the safe-distance shift leaves pairs at safe_distance up to rounding
+ALL_PAIRS = 64  # up to this many vehicles the nearest one is found among all pairs (faster)
 CLEARANCE_GAPS = 1 << 21  # (vehicle, obstacle) gaps per block: about 100 MiB of temporaries
 
 
@@ -30,9 +31,16 @@ class StuckRule:
 
 
 def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
-    """(m, D) -> (m,) distance to the nearest other vehicle (inf for a lone one)."""
-    if len(positions) < 2:
-        return np.full(len(positions), np.inf)
+    """(m, D) -> (m,) distance to the nearest other vehicle (inf for a lone one): all pairs
+    up to ALL_PAIRS vehicles (the KD-tree's distances, bit for bit), else a KD-tree query."""
+    m = len(positions)
+    if m < 2:
+        return np.full(m, np.inf)
+    if m <= ALL_PAIRS:
+        gaps = positions[:, None] - positions[None]
+        squares = (gaps * gaps).sum(axis=-1)
+        squares[np.diag_indices(m)] = np.inf
+        return np.sqrt(squares.min(axis=1))
     # asarray: no copy of the (m, 2) distances, only their type (a query of many points)
     return np.asarray(cKDTree(positions).query(positions, k=2)[0])[:, 1]
 

@@ -15,10 +15,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from scipy.spatial import cKDTree
 from support.hand_log import hand_scenario, moving, write_log
 
 from pipelines.metrics import StuckRule, metrics
-from pipelines.vehicle_metrics import heading_change
+from pipelines.vehicle_metrics import ALL_PAIRS, heading_change, nearest_neighbour
 from troop.core.world import Obstacles
 
 UP, AHEAD, LEFT, BACK = [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]
@@ -149,3 +150,23 @@ def test_a_run_in_a_horizontal_plane_has_the_metrics_of_the_plane(
     close = ["path_length", "straight_line", "path_ratio", "final_distance", "min_separation"]
     close += ["min_clearance", "mean_heading_change"]
     pd.testing.assert_frame_equal(plane[close], space[close], rtol=1e-9, atol=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.integers(1, ALL_PAIRS + 3).flatmap(
+        lambda m: arrays(
+            np.float64,
+            (m, 2 + m % 2),  # 2-D and 3-D troops
+            elements=st.floats(-1e6, 1e6) | st.sampled_from([0.0, 1e-9, 3.0]),
+        )
+    )
+)
+def test_the_nearest_vehicle_among_all_pairs_is_the_kd_trees_bit_for_bit(positions):
+    """Up to ALL_PAIRS vehicles (2-D, 3-D, duplicates, a lone one): the KD-tree's distances."""
+    found = nearest_neighbour(positions)
+    if len(positions) < 2:
+        assert found.tolist() == [math.inf] * len(positions)
+        return
+    tree = np.asarray(cKDTree(positions).query(positions, k=2)[0])[:, 1]
+    assert (found.view(np.uint64) == tree.view(np.uint64)).all()
