@@ -201,7 +201,7 @@ def orientations(headings: np.ndarray) -> tuple[np.ndarray, ...]:
     ahead = np.where(ux < 0.0, sideways / (1.0 - np.minimum(ux, 0.0)), 1.0 + ux)  # 1 + u_x
     norms = np.sqrt(ahead * ahead + sideways)
     back = norms == 0.0  # u = -x exactly: h = +y
-    tiny = (sideways < TINY_SQUARE) & ~back
+    tiny = (sideways < TINY_SQUARE) & (ux < 0.0) & ~back
     scale = 1.0 / np.where(back | tiny, 1.0, norms)
     hx, hy, hz = ahead * scale, across[:, 0] * scale, across[:, 1] * scale
     if tiny.any():
