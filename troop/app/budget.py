@@ -31,7 +31,7 @@ from troop.config.schema import (
 from troop.core.planners import decision_width
 from troop.core.scenario import max_steps_bound
 from troop.errors import UserError
-from troop.record.rerun.scale import BLOCK_BYTES, block_steps_bound
+from troop.record.rerun.scale import block_steps_bound, filled_to
 
 FORCE = "TROOP_FORCE"  # =1: run even when the estimate exceeds the available memory
 
@@ -48,7 +48,8 @@ PER_MAP_CELL = 64  # obstacle map: the grid, the field, its image
 PER_RECORDED_VEHICLE = 256 * 2**10  # Rerun: the entities and views of a cost vehicle
 PER_BUFFERED_VALUE = 20  # Rerun: a cost value held until its block is sent (float32, copied),
 # its bar chart's Arrow copy and a contour point's position, colour and radius
-PER_BUFFERED_POSE = 64  # Rerun: a vehicle's pose held until its block is sent, and its columns
+PER_BUFFERED_POSE = 192  # Rerun: a vehicle's pose held until its block is sent, and its
+# columns (172 B measured: 1000 vehicles, blocks of 50 against 201 steps, +26 MB peak)
 PER_TALLIED_VEHICLE = 8 * 2**10  # metrics: a vehicle's tallies, its last 101 distances (the
 # stuck window), its decoded pose and its row of the table (about 4 KB measured)
 SENSING_LAYERS = 32 * 2**20  # Rerun: the sensing layers and the known maps (25 to 30 MB
@@ -116,9 +117,7 @@ def estimate(config: Config) -> list[Term]:
     values = c * directions * 4  # goal, obstacle, neighbour, composite
     if record.rrd or record.viewer is not Viewer.none:
         held = m * (8 * scenario.dimensions + 9) + values * 4  # a held step's bytes, at least
-        filled = BLOCK_BYTES if record.viewer is Viewer.none else 0
-        steps = block_steps_bound(record.block_steps, held, filled)
-        block = ("record.block_steps", min(steps, max_steps_bound(scenario)))
+        block = block_factor(record.block_steps, held, max_steps_bound(scenario), filled_to(record))
         terms += [
             Term(
                 f"Rerun: {c} cost vehicles x {directions} directions, blocks of {block[1]} steps",
@@ -144,6 +143,16 @@ def estimate(config: Config) -> list[Term]:
                 )
             )
     return sorted(terms, key=lambda term: term.bytes, reverse=True)
+
+
+def block_factor(block_steps: int, held: int, max_steps: int, filled: int) -> tuple[str, int]:
+    """The key and the steps of a Rerun block holding steps of at least `held` bytes each:
+    `record.block_steps`, or `scenario.max_steps` when the run is shorter; filled up to
+    `filled` bytes, a bound that no key sets (named after `record.rrd`, which drops it)."""
+    steps = block_steps_bound(block_steps, held, filled)
+    if max_steps <= steps:
+        return "scenario.max_steps", max_steps
+    return ("record.block_steps" if steps == block_steps else "record.rrd"), steps
 
 
 def drawings(config: Config) -> int:

@@ -36,7 +36,7 @@ def test_slurm_needs_sbatch_and_srun(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_the_memory_request_grows_with_the_troop() -> None:
     """HEADROOM x the budget's estimate in whole GB: four vehicles ask for 1 GB, 100,000 for
-    4 (1.5 x an estimate of 2.1 GB)."""
+    5 (1.5 x an estimate of 2.7 GB)."""
     small = submitit.memory_gb(composed("scenario=two_groups"))
     overrides = (
         "scenario=swarm",
@@ -44,7 +44,7 @@ def test_the_memory_request_grows_with_the_troop() -> None:
         "scenario.layout.n_groups=8",
     )
     assert small == 1
-    assert submitit.memory_gb(composed(*overrides)) == 4
+    assert submitit.memory_gb(composed(*overrides)) == 5
 
 
 def test_a_job_knows_it_runs_under_submitit(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -15,6 +15,7 @@ from support.runs import Run, composed, record
 from troop.config.schema import without_options_off
 from troop.errors import UserError
 from troop.log_contract import RECORDING_FILE
+from troop.record.rerun.recorder import RerunRecorder
 from troop.record.rerun.scale import (
     BLOCK_BYTES,
     block_full,
@@ -97,3 +98,45 @@ def test_a_file_alone_takes_a_small_troops_run_in_one_block_and_holds_the_same(
     assert [step_chunks(f, "/world/vehicles") for f in files] == [1, 32]  # 221 = 31 x 7 + 4
     assert [step_chunks(f, "/costs/0/composite") for f in files] == [1, 32]  # the last: 3
     assert step_rows(files[0]) == step_rows(files[1])
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ("scenario=moving", "seed=3", "scenario.max_steps=60"),  # the moving layer
+        ("scenario=unknown", "seed=1", "scenario.max_steps=60"),  # sensing and known layers
+        ("seed=3", "record.every=3", "scenario.max_steps=100"),  # the final pose drawn apart
+    ],
+)
+def test_blocks_filled_by_bytes_hold_what_exact_blocks_hold_with_every_layer(
+    tmp_path: Path, overrides: tuple[str, ...]
+) -> None:
+    """Blocks filled up to a small size (2 or 3 of them here) hold what blocks of 7 hold."""
+    config, resolved = composed(*overrides, "record.block_steps=7")
+    held = record(config, resolved, tmp_path / "held", rrd=True, block_bytes=200_000)
+    exact = record(config, resolved, tmp_path / "exact", rrd=True)
+    assert held.folder is not None and exact.folder is not None
+    files = held.folder / RECORDING_FILE, exact.folder / RECORDING_FILE
+    blocks = [step_chunks(f, "/separation/min") for f in files]
+    assert 1 < blocks[0] < blocks[1]
+    assert step_rows(files[0]) == step_rows(files[1])
+
+
+def test_a_block_counts_what_the_layers_keep(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """unknown's range layer keeps each step's (m, n) in-range mask and (n, 2) centres: they
+    count toward the block's bytes beside the poses and costs (and so do the known layer's)."""
+    config, resolved = composed("scenario=unknown", "seed=1", "scenario.max_steps=20")
+    sent: list[tuple[int, int, int]] = []
+    send_block = RerunRecorder.send_block
+
+    def spied(self: RerunRecorder) -> None:
+        sent.append((len(self.pending), self.held, sum(p.nbytes for p in self.pending)))
+        send_block(self)
+
+    monkeypatch.setattr(RerunRecorder, "send_block", spied)
+    run = record(config, resolved, tmp_path, rrd=True, block_bytes=2**40)
+    steps, held, own = sent[0]  # the one block, at close
+    m, n = run.scenario.n_vehicles, len(run.header.scenario.world.obstacles)
+    assert steps == 21 and held - own >= steps * (m * n + 16 * n)

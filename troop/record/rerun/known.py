@@ -69,7 +69,7 @@ class KnownLayer:
             static=True,
         )
 
-    def keep(self, step: StepRecord) -> None:
+    def keep(self, step: StepRecord) -> int:
         assert step.perception is not None  # the loop hands out every step's perception
         known, obstacles = troop_view(step.perception.obstacles)
         self.map.show(step.step, obstacles, known)
@@ -78,6 +78,7 @@ class KnownLayer:
         self.centres.append(obstacles.centres[known])
         self.widths.append(obstacles.widths[known])
         self.sensed.append(sensed[known])
+        return self.centres[-1].nbytes + self.widths[-1].nbytes + self.sensed[-1].nbytes
 
     def send_block(self, steps: np.ndarray, positions: np.ndarray) -> None:
         lengths = np.array([len(w) for w in self.widths])

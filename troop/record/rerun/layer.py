@@ -23,8 +23,9 @@ class Layer(Protocol):
     def start(self, stream: rr.RecordingStream) -> None:
         """Log the static content (styles, transforms)."""
 
-    def keep(self, step: StepRecord) -> None:
-        """Take pose k; may send what cannot wait for the block (a map image)."""
+    def keep(self, step: StepRecord) -> int:
+        """Take pose k; may send what cannot wait for the block (a map image). -> the bytes it
+        holds of it until the block is sent (they count toward the block's size)."""
 
     def send_block(self, steps: np.ndarray, positions: np.ndarray) -> None:
         """Send what was kept for these steps, then forget it."""

@@ -64,10 +64,11 @@ class MovingLayer:
             static=True,
         )
 
-    def keep(self, step: StepRecord) -> None:
+    def keep(self, step: StepRecord) -> int:
         assert step.obstacles is not None  # the loop hands out every step's obstacles
         self.centres.append(step.obstacles.centres.copy())
         self.map.show(step.step, step.obstacles, np.ones(len(step.obstacles), dtype=bool))
+        return self.centres[-1].nbytes
 
     def send_block(self, steps: np.ndarray, positions: np.ndarray) -> None:
         centres = np.stack(self.centres).astype(np.float32)  # (s, n, D)

@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from troop.config.schema import RecordConfig, Viewer
+from troop.config.schema import RecordConfig
 from troop.core.geometry import sample_contour
 from troop.core.space import heading_vectors
 from troop.core.state import StepRecord
@@ -57,7 +57,7 @@ from troop.record.rerun.drawing import drawings
 from troop.record.rerun.known import KnownLayer
 from troop.record.rerun.layer import Layer, Send
 from troop.record.rerun.moving import MovingLayer
-from troop.record.rerun.scale import BLOCK_BYTES, block_full, pose_every, trailed
+from troop.record.rerun.scale import BLOCK_BYTES, block_full, filled_to, pose_every, trailed
 from troop.record.rerun.sensing import RangeLayer
 from troop.record.rerun.sinks import sinks
 from troop.record.rerun.static import log_cost_styles, log_status, log_styles, log_world
@@ -110,7 +110,7 @@ class RerunRecorder:
         self.settings = record
         self.path = path
         self.block_steps = max(record.block_steps, 1)
-        self.block_bytes = block_bytes if record.viewer is Viewer.none else 0
+        self.block_bytes = filled_to(record, block_bytes)
         self.pending: list[PendingStep] = []
         self.held = 0  # the pending steps' bytes
         self.previous: PendingStep | None = None  # the last step sent (for arrivals)
@@ -162,9 +162,7 @@ class RerunRecorder:
             step.min_separation,
         )
         self.pending.append(pending)
-        self.held += pending.nbytes
-        for layer in self.layers:
-            layer.keep(step)
+        self.held += pending.nbytes + sum(layer.keep(step) for layer in self.layers)
         if block_full(len(self.pending), self.held, self.block_steps, self.block_bytes):
             self.send_block()
 

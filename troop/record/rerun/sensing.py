@@ -50,11 +50,12 @@ class RangeLayer:
             static=True,
         )
 
-    def keep(self, step: StepRecord) -> None:
+    def keep(self, step: StepRecord) -> int:
         assert step.perception is not None and step.perception.in_range is not None
         assert step.obstacles is not None
         self.in_range.append(step.perception.in_range.copy())
         self.centres.append(step.obstacles.centres.copy())
+        return self.in_range[-1].nbytes + self.centres[-1].nbytes
 
     def send_block(self, steps: np.ndarray, positions: np.ndarray) -> None:
         in_range, centres = np.stack(self.in_range), np.stack(self.centres)
