@@ -2,10 +2,12 @@
 of one fixed layout (every field present, `troop.record.mcap.wire`), so a whole pose of any
 troop is one (m, 7) array of doubles in place, without a protobuf object per vehicle.
 
-`fixed_poses` checks every byte that is not a value (each entry's keys and lengths, and that
-the entries fill the message after its other fields); a message of any other shape (another
-writer's, a zero field left out) is None, for the protobuf decoder to read. Where it reads,
-it reads what the decoder reads: the same doubles, bit for bit (tests/unit/pipelines).
+`fixed_poses` checks every byte of the entries that is not a value (each entry's keys and
+lengths, and that the entries fill the message after its other fields), and has the decoder
+read those other fields (the timestamp, the frame): a message of any other shape (another
+writer's, a zero field left out) is None, for the decoder to read whole. Where it reads, it
+reads what the decoder reads: the same doubles, bit for bit (tests/unit/pipelines).
+Only a channel whose schema is foxglove.PosesInFrame is read so (`POSES_SCHEMA`).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+POSES_SCHEMA = "foxglove.PosesInFrame"
 LENGTH = 2  # the wire type of a submessage or a string
 POSES_KEY = 3 << 3 | LENGTH  # PosesInFrame.poses, field 3 (1: timestamp, 2: frame_id)
 ENTRY = bytes.fromhex(  # a Pose entry with its seven values zero: keys, lengths, slots
@@ -46,16 +49,19 @@ def poses_start(data: bytes) -> int | None:
     return None
 
 
-def fixed_poses(data: bytes) -> np.ndarray | None:
+def fixed_poses(data: bytes, decoder: Callable[[bytes], Any]) -> np.ndarray | None:
     """(m, 7) x, y, z, qx, qy, qz, qw of a PosesInFrame message whose poses are troop's entries
-    and end it; None for a message of another shape."""
+    and end it; None for a message of another shape. The fields before the poses are decoded
+    (`decoder`, raising as it does on bad bytes there)."""
     start = poses_start(data)
     if start is None or (len(data) - start) % len(ENTRY):
         return None
     rows = np.frombuffer(data, np.uint8, offset=start).reshape(-1, len(ENTRY))
     if not (rows[:, FIXED_BYTES] == TEMPLATE).all():
         return None
-    return rows[:, VALUE_BYTES].copy().view("<f8")  # (m, 56) bytes -> (m, 7) doubles
+    decoder(data[:start])
+    values = np.ascontiguousarray(rows[:, VALUE_BYTES])  # (m, 56): the gather may be F-ordered
+    return values.view("<f8")  # (m, 7) doubles
 
 
 @dataclass(frozen=True)
@@ -66,7 +72,7 @@ class PoseMessage:
     decoder: Callable[[bytes], Any]
 
     def columns(self) -> np.ndarray | None:
-        return fixed_poses(self.data)
+        return fixed_poses(self.data, self.decoder)
 
     def decoded(self) -> Any:
         return self.decoder(self.data)

@@ -36,7 +36,7 @@ from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Metadata, Sch
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap_protobuf.decoder import DecoderFactory
 
-from pipelines.pose_bytes import PoseMessage
+from pipelines.pose_bytes import POSES_SCHEMA, PoseMessage
 from troop.log_contract import (
     COMPLETE,
     CONFIG,
@@ -285,7 +285,9 @@ class Decoders:
         decoder = self.found[channel.id]
         if decoder is None:
             raise LogError(f"{self.path}: {channel.topic} has no protobuf schema")
-        return PoseMessage(data, decoder) if channel.topic == POSES else decoder(data)
+        if channel.topic == POSES and schema is not None and schema.name == POSES_SCHEMA:
+            return PoseMessage(data, decoder)
+        return decoder(data)
 
 
 def log_head(path: Path, metadata: dict[str, dict[str, Any]], status: dict[str, Any]) -> LogHead:

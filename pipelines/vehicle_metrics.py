@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
-from pipelines.read import LoggedPose, LogHead, unpacked
+from pipelines.read import LogError, LoggedPose, LogHead, unpacked
 
 STUCK_WINDOW = 100  # steps
 STUCK_PROGRESS = 1.0  # distance units
@@ -31,18 +31,36 @@ class StuckRule:
 
 
 def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
-    """(m, D) -> (m,) distance to the nearest other vehicle (inf for a lone one): all pairs
-    up to ALL_PAIRS vehicles (the KD-tree's distances, bit for bit), else a KD-tree query."""
+    """(m, D) -> (m,) distance to the nearest other vehicle (inf for a lone one): among all
+    pairs up to ALL_PAIRS vehicles, else by a KD-tree; measured alike (`squared`), so the two
+    give the same bits."""
     m = len(positions)
     if m < 2:
         return np.full(m, np.inf)
-    if m <= ALL_PAIRS:
-        gaps = positions[:, None] - positions[None]
-        squares = (gaps * gaps).sum(axis=-1)
-        squares[np.diag_indices(m)] = np.inf
-        return np.sqrt(squares.min(axis=1))
-    # asarray: no copy of the (m, 2) distances, only their type (a query of many points)
-    return np.asarray(cKDTree(positions).query(positions, k=2)[0])[:, 1]
+    return nearest_among_pairs(positions) if m <= ALL_PAIRS else nearest_by_tree(positions)
+
+
+def nearest_among_pairs(positions: np.ndarray) -> np.ndarray:
+    """(m, D), m >= 2 -> (m,): the (m, m) squared distances, their smallest off the diagonal."""
+    squares = squared(positions[:, None] - positions[None])
+    squares[np.diag_indices(len(positions))] = np.inf
+    return np.sqrt(squares.min(axis=1))
+
+
+def nearest_by_tree(positions: np.ndarray) -> np.ndarray:
+    """(m, D), m >= 2 -> (m,): each vehicle's nearest other one found by a KD-tree (a
+    coinciding one: at 0, whichever it names), the distance to it measured by `squared`."""
+    nearest = np.asarray(cKDTree(positions).query(positions, k=2)[1])[:, 1]  # [0]: itself
+    return np.sqrt(squared(positions - positions[nearest]))
+
+
+def squared(gaps: np.ndarray) -> np.ndarray:
+    """(..., D) -> (...): g_0^2 + g_1^2 (+ g_2^2), summed in that order (as scipy's KD-tree
+    sums them)."""
+    total = gaps[..., 0] * gaps[..., 0]
+    for d in range(1, gaps.shape[-1]):
+        total = total + gaps[..., d] * gaps[..., d]
+    return total
 
 
 def clearance(positions: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
@@ -109,6 +127,8 @@ class VehicleTally:
     def add(self, pose: LoggedPose) -> None:
         """Take pose k = self.poses."""
         p, k, w = pose.positions, self.poses, self.head.world
+        if not np.isfinite(p).all():
+            raise LogError(f"{self.head.path}: pose {k} has a position that is not finite")
         distance = np.linalg.norm(p - self.targets, axis=-1)
         if self.previous is None:
             self.start = distance

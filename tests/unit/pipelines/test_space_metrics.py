@@ -19,7 +19,14 @@ from scipy.spatial import cKDTree
 from support.hand_log import hand_scenario, moving, write_log
 
 from pipelines.metrics import StuckRule, metrics
-from pipelines.vehicle_metrics import ALL_PAIRS, heading_change, nearest_neighbour
+from pipelines.read import LogError
+from pipelines.vehicle_metrics import (
+    ALL_PAIRS,
+    heading_change,
+    nearest_among_pairs,
+    nearest_by_tree,
+    nearest_neighbour,
+)
 from troop.core.world import Obstacles
 
 UP, AHEAD, LEFT, BACK = [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]
@@ -154,19 +161,31 @@ def test_a_run_in_a_horizontal_plane_has_the_metrics_of_the_plane(
 
 @settings(max_examples=200, deadline=None)
 @given(
-    st.integers(1, ALL_PAIRS + 3).flatmap(
+    st.integers(2, ALL_PAIRS + 3).flatmap(
         lambda m: arrays(
             np.float64,
             (m, 2 + m % 2),  # 2-D and 3-D troops
-            elements=st.floats(-1e6, 1e6) | st.sampled_from([0.0, 1e-9, 3.0]),
+            elements=st.floats(-1e150, 1e150) | st.sampled_from([0.0, 1e-9, 3.0]),
         )
     )
 )
-def test_the_nearest_vehicle_among_all_pairs_is_the_kd_trees_bit_for_bit(positions):
-    """Up to ALL_PAIRS vehicles (2-D, 3-D, duplicates, a lone one): the KD-tree's distances."""
-    found = nearest_neighbour(positions)
-    if len(positions) < 2:
-        assert found.tolist() == [math.inf] * len(positions)
-        return
-    tree = np.asarray(cKDTree(positions).query(positions, k=2)[0])[:, 1]
-    assert (found.view(np.uint64) == tree.view(np.uint64)).all()
+def test_all_pairs_and_the_kd_tree_give_the_same_nearest_distances(positions):
+    """Up to ALL_PAIRS vehicles and a few beyond (2-D, 3-D, coinciding ones): both ways give the
+    same bits, and the KD-tree's own distances to rounding."""
+    pairs, tree = nearest_among_pairs(positions), nearest_by_tree(positions)
+    assert (pairs.view(np.uint64) == tree.view(np.uint64)).all()
+    scipy = np.asarray(cKDTree(positions).query(positions, k=2)[0])[:, 1]
+    np.testing.assert_allclose(pairs, scipy, rtol=1e-15, atol=0)
+    assert nearest_neighbour(positions[:1]).tolist() == [math.inf]
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_a_pose_that_is_not_finite_is_refused_in_one_line(tmp_path: Path, bad: float) -> None:
+    """A NaN or an infinite position in a log: one LogError naming the pose (a KD-tree of a
+    large troop raised ValueError, all pairs of a small one would have gone on)."""
+    obstacles = Obstacles(np.array([[5.0, 5.0]]), np.ones(1), np.array([1.0]))
+    scenario = hand_scenario(np.zeros((2, 2)), np.array([[3.0, 0.0], [0.0, 3.0]]), obstacles)
+    poses = np.array([[[0.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [bad, 1.0]]])
+    log = write_log(tmp_path / "bad", scenario, poses)
+    with pytest.raises(LogError, match="pose 1 has a position that is not finite"):
+        metrics(log)
