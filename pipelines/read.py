@@ -67,7 +67,9 @@ POSE_FIELDS = {  # what a pose is read from, per D: its position, then its headi
     3: (*POSITION, *ORIENTATION),
 }
 POSE_GETTERS = {d: attrgetter(*names) for d, names in POSE_FIELDS.items()}
-POSE_COLUMNS = {2: (0, 1, 5, 6), 3: tuple(range(7))}  # POSE_FIELDS among (x, y, z, qx, qy, qz, qw)
+POSE_COLUMNS = {  # where POSE_FIELDS are among a pose's (x, y, z, qx, qy, qz, qw) columns
+    d: [(*POSITION, *ORIENTATION).index(name) for name in names] for d, names in POSE_FIELDS.items()
+}
 POINT_GETTERS = {d: attrgetter(*POSITION[:d]) for d in POSE_FIELDS}  # an obstacle's centre
 
 
@@ -504,7 +506,7 @@ def pose_array(message: Any, dims: int = 2) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(message, PoseMessage):
         columns = message.columns()  # (m, 7) x, y, z, qx, qy, qz, qw
         if columns is not None:
-            flat = columns[:, list(POSE_COLUMNS[dims])]
+            flat = columns[:, POSE_COLUMNS[dims]]
             return flat[:, :dims], quaternion_headings(flat[:, dims:])
         message = message.decoded()
     width = len(POSE_FIELDS[dims])
