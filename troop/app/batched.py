@@ -12,15 +12,16 @@ basic launcher.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import importlib.util
 import os
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any
 
-import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
@@ -35,7 +36,8 @@ from hydra.core.utils import (
 )
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
-from omegaconf._utils import get_omega_conf_dumper
+
+from troop.app.yaml_text import yaml_text
 
 SEED = "seed"
 PLUGIN = "hydra_plugins.troop_batched_launcher"
@@ -58,8 +60,24 @@ def expose_plugin() -> None:
 
 @lru_cache(maxsize=4096)
 def parsed_overrides(overrides: tuple[str, ...]) -> tuple[Override, ...]:
-    """A job's overrides parsed (once: the sweeper, the grouping and the job each ask)."""
-    return tuple(OverridesParser.create().parse_overrides(list(overrides)))
+    """A job's overrides parsed (once: the sweeper, the grouping and the job each ask). A job
+    whose overrides are a parsed job's but for one `seed=<decimal>` gets that parse with its
+    seed's value and text: what Hydra's parser gives it (one such parse costs about a ms)."""
+    found = [i for i, line in enumerate(overrides) if SEED_LINE.fullmatch(line)]
+    key = (found[0], overrides[: found[0]] + overrides[found[0] + 1 :]) if len(found) == 1 else None
+    like = PARSED_BUT_SEED.get(key) if key is not None else None
+    if key is not None and like is not None:
+        i, line = key[0], overrides[key[0]]
+        seed = dataclasses.replace(like[i], _value=int(line.partition("=")[2]), input_line=line)
+        return (*like[:i], seed, *like[i + 1 :])
+    parsed = tuple(OverridesParser.create().parse_overrides(list(overrides)))
+    if key is not None and len(PARSED_BUT_SEED) < 4096:
+        PARSED_BUT_SEED[key] = parsed
+    return parsed
+
+
+SEED_LINE = re.compile(r"seed=(0|[1-9][0-9]*)")  # an int in Hydra's grammar, and only that
+PARSED_BUT_SEED: dict[tuple[int, tuple[str, ...]], tuple[Override, ...]] = {}  # by the rest
 
 
 def group_key(overrides: Sequence[str]) -> tuple[int, tuple[str, ...]] | None:
@@ -236,6 +254,7 @@ class Started:
     composed: Callable[[], DictConfig]  # its composed config without Hydra's section
     out_dir: Path
     name: str  # its overrides, as its lines name it
+    log_here: Callable[[], None]  # point the logging at its run.log (for its run's own lines)
     end: Callable[[str], JobReturn]  # run_job's end, given the job's outcome line
 
 
@@ -253,12 +272,22 @@ def run_group(setup: Launch, starts: Sequence[Callable[[], Started]]) -> list[Jo
         def done(outcome: str, position: int = position, end: Any = started.end) -> None:
             returns[position] = end(outcome)
 
-        job = BatchJob(started.resolved, started.composed, started.out_dir, started.name, done)
+        job = BatchJob(
+            started.resolved,
+            started.composed,
+            started.out_dir,
+            started.name,
+            started.log_here,
+            done,
+        )
         begin(job, like)
         like = like or job.prepared  # the others take its checked config
         jobs.append(job)
     configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
-    run_batch(jobs)
+    try:
+        run_batch(jobs)  # each job's logging while its run ends: its run.log as run_job's
+    finally:
+        configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
     return [returns[i] for i in range(len(starts))]
 
 
@@ -285,8 +314,19 @@ def start_composed(setup: Launch, config: DictConfig) -> Started:
         lambda: begun.task_cfg,
         Path(config.hydra.runtime.output_dir),
         job_name(config.hydra.job.override_dirname),
+        partial(composed_logging, setup, begun),
         partial(end_job, setup, begun),
     )
+
+
+def composed_logging(setup: Launch, begun: Begun) -> None:
+    """Point the logging at a composed job's run.log, its Hydra config current meanwhile."""
+    previous = HydraConfig.instance().cfg
+    HydraConfig.instance().cfg = begun.ret.hydra_cfg  # type: ignore[assignment]  # begin_job's
+    try:
+        configure_log(begun.config.hydra.job_logging, setup.config.hydra.verbose)
+    finally:
+        HydraConfig.instance().cfg = previous
 
 
 def job_name(override_dirname: str) -> str:
@@ -345,13 +385,6 @@ def started_return(overrides: Any, cfg: DictConfig | None, hydra_cfg: Any) -> Jo
     return ret
 
 
-class YamlDumper(yaml.CDumper):
-    """OmegaConf's YAML dumper (its quoting of strings) on libyaml's emitter: the same text."""
-
-
-YamlDumper.add_representer(str, get_omega_conf_dumper().str_representer)  # type: ignore[arg-type]
-
-
 def save_yaml(cfg: Any, filename: str, folder: Path) -> None:
     """Hydra's _save_config: `cfg` as OmegaConf.to_yaml writes it, into `folder`/`filename`."""
     dump_yaml(OmegaConf.to_container(cfg, enum_to_str=True), filename, folder)
@@ -359,42 +392,43 @@ def save_yaml(cfg: Any, filename: str, folder: Path) -> None:
 
 def dump_yaml(container: Any, filename: str, folder: Path) -> None:
     """`container` (a config's plain containers) as OmegaConf.to_yaml writes its config."""
-    text = yaml.dump(
-        container, default_flow_style=False, allow_unicode=True, sort_keys=False, Dumper=YamlDumper
-    )
+    write_text(yaml_text(container), filename, folder)
+
+
+def write_text(text: str, filename: str, folder: Path) -> None:
+    """A .hydra/ file as Hydra's _save_config writes it (folder made if missing)."""
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / filename, "w", encoding="utf-8") as file:
         file.write(text)
 
 
 def end_job(setup: Launch, begun: Begun, outcome: str) -> JobReturn:
-    """Hydra's run_job from the task's end: `ended`, then on_job_end."""
+    """Hydra's run_job from the task's end: `ended`, then on_job_end (the sweep's logging
+    comes back after the batch: `run_group`)."""
     config, ret = begun.config, begun.ret
+    name = job_name(config.hydra.job.override_dirname)
+    log_here = partial(composed_logging, setup, begun)
+    ended(ret, log_here, Path(config.hydra.runtime.output_dir), name, outcome)
     previous = HydraConfig.instance().cfg
     HydraConfig.instance().cfg = ret.hydra_cfg  # type: ignore[assignment]  # begin_job's
-    name = job_name(config.hydra.job.override_dirname)
-    job_logging = partial(configure_log, config.hydra.job_logging)
-    ended(setup, ret, job_logging, Path(config.hydra.runtime.output_dir), name, outcome)
     setup.context.callbacks.on_job_end(config=config, job_return=ret)
     HydraConfig.instance().cfg = previous
-    configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
     return ret
 
 
 def ended(
-    setup: Launch,
     ret: JobReturn,
-    job_logging: Callable[[Any], None],
+    log_here: Callable[[], None],
     out_dir: Path,
     name: str,
     outcome: str,
 ) -> None:
-    """A job's end as run_job's: its outcome in its run.log (and a progress line on a
-    terminal, as `troop.app.jobs` writes them), its JobReturn completed. `job_logging`
-    configures the job's logging, given Hydra's verbose setting."""
+    """A job's end as run_job's: its outcome in its run.log (`log_here` points the logging
+    there) and a progress line on a terminal, as `troop.app.jobs` writes them; its JobReturn
+    completed."""
     from troop.app.jobs import report
 
-    job_logging(setup.config.hydra.verbose)
+    log_here()
     report(out_dir, name, outcome)
     ret.return_value = None
     ret.status = JobStatus.COMPLETED

@@ -51,6 +51,7 @@ class BatchJob:
     composed: Callable[[], DictConfig]  # its composed config without Hydra's section, when asked
     out_dir: Path
     name: str  # its overrides, as its failure lines name it
+    log_here: Callable[[], None]  # point the logging at its run.log (for its run's own lines)
     done: Callable[[str], None]  # called once with the job's outcome line
     held: ExitStack = field(default_factory=ExitStack)  # its folder's lock
     claim: ExitStack = field(default_factory=ExitStack)  # its claimed outputs
@@ -97,6 +98,7 @@ class BatchJob:
         assert self.current is not None
         current = self.current
         try:
+            self.log_here()  # what its recorders and metrics say goes to its run.log
             outcome = current.recording.close()
             self.current = None
             self.claim.close()
@@ -129,6 +131,7 @@ def begin(job: BatchJob, like: Prepared | None = None) -> None:
 def run_alone(job: BatchJob, prepared: Prepared) -> None:
     """A job the batch cannot step exactly: its run alone, as `troop.app.jobs` runs it."""
     try:
+        job.log_here()
         tally = run_prepared(prepared, job.out_dir, job.started, True)
     except Exception as error:
         job.fail(error)

@@ -17,6 +17,7 @@ and hydra_cfg stay None (Hydra's sweepers read only its return value).
 from __future__ import annotations
 
 import copy
+import logging
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -42,8 +43,10 @@ from troop.app.batched import (
     job_name,
     side_by_side,
     started_return,
+    write_text,
 )
 from troop.app.configs import resolved_config, task_config
+from troop.app.yaml_text import TemplateText
 
 OUTPUT_DIR = "hydra.runtime.output_dir"  # set once a job's folder is resolved
 
@@ -58,6 +61,8 @@ class SeedTemplate:
     hydra: dict[str, Any]  # {"hydra": Hydra's section} as .hydra/hydra.yaml holds it
     resolved: dict[str, Any]  # the task's config resolved (`resolved_config`)
     logging: JobLogging  # the jobs' logging, configured from each job's resolved values
+    config_text: TemplateText  # config.yaml's text, the seed apart
+    hydra_text: TemplateText  # hydra.yaml's, the job's keys and folder apart
 
 
 def seed_template(
@@ -82,22 +87,119 @@ def seed_template(
     OmegaConf.set_readonly(scratch, False)
     OmegaConf.set_struct(scratch, False)
     hydra: dict[str, Any] = {"hydra": OmegaConf.to_container(base.hydra, enum_to_str=True)}
-    logging = JobLogging()
-    return SeedTemplate(base, scratch, task, hydra, resolved_config(task_cfg), logging), keys
+    texts = TemplateText(task, [SEED]), TemplateText(hydra, [*keys[0].hydra(), OUTPUT_DIR])
+    resolved = resolved_config(task_cfg)
+    return SeedTemplate(base, scratch, task, hydra, resolved, JobLogging(), *texts), keys
 
 
 class JobLogging:
-    """One config node for the job logging of a group's jobs, set to a job's resolved values
-    before Hydra's configure_log reads it (a node made per job costs more than the logging)."""
+    """The job logging of a group's jobs: Hydra's configure_log of a job's resolved
+    `hydra.job_logging` values, from one config node set to them (a node made per job costs more
+    than the logging). When what it configured last is still in place and the job's values
+    differ from those only in the file names of FileHandlers on the root logger, those handlers
+    are moved to the job's files instead (what a new configure_log would leave but cheaper)."""
 
     def __init__(self) -> None:
         self.node: DictConfig | None = None
+        self.installed: Installed | None = None  # what it configured last
 
     def configure(self, values: dict[str, Any] | None, verbose: Any) -> None:
-        """Hydra's configure_log of a job's resolved `hydra.job_logging` (None: Hydra's default)."""
+        """Point the logging at the job of these resolved values (None: Hydra's default)."""
+        if values is not None and self.moved(values, verbose):
+            return
         if values is not None and (self.node is None or not assigned(self.node, values)):
             self.node = OmegaConf.create(values)
+        self.installed = None
         configure_log(None if values is None else self.node, verbose)  # type: ignore[arg-type]
+        if values is not None:
+            self.installed = Installed(values, verbose, *root_state())
+
+    def moved(self, values: dict[str, Any], verbose: Any) -> bool:
+        """Move the file handlers to the job's files if only their names differ -> whether so."""
+        now = self.installed
+        if now is None or now.verbose != verbose or not now.in_place():
+            return False
+        files = file_moves(now.values, values)
+        handlers = {handler.name: handler for handler in logging.getLogger().handlers}
+        if files is None or any(type(handlers.get(n)) is not logging.FileHandler for n in files):
+            return False
+        for name, filename in files.items():
+            move_file_handler(cast(logging.FileHandler, handlers[name]), filename)
+        self.installed = Installed(values, verbose, *root_state())
+        return True
+
+
+@dataclass(frozen=True)
+class Installed:
+    """A job logging configure_log set up, and the root logger as it left it."""
+
+    values: dict[str, Any]
+    verbose: Any
+    handlers: tuple[logging.Handler, ...]
+    level: int
+
+    def in_place(self) -> bool:
+        """Whether the root logger still has those handlers (the same objects) and level."""
+        handlers, level = root_state()
+        same = len(handlers) == len(self.handlers) and all(
+            a is b for a, b in zip(handlers, self.handlers, strict=True)
+        )
+        return same and level == self.level
+
+
+def root_state() -> tuple[tuple[logging.Handler, ...], int]:
+    root = logging.getLogger()
+    return tuple(root.handlers), root.level
+
+
+def file_moves(old: dict[str, Any], new: dict[str, Any]) -> dict[str, Any] | None:
+    """{handler name: new file name} when two logging configs (dictConfig's schema, existing
+    loggers kept) differ only in the `filename` of FileHandlers, else None."""
+    if new.get("disable_existing_loggers") is not False or new.get("incremental"):
+        return None  # configuring anew would change loggers made since
+    rest = [key for key in {*old, *new} if key != "handlers"]
+    old_handlers, new_handlers = old.get("handlers"), new.get("handlers")
+    if any(old.get(k) != new.get(k) for k in rest) or not isinstance(new_handlers, dict):
+        return None
+    if not isinstance(old_handlers, dict) or old_handlers.keys() != new_handlers.keys():
+        return None
+    files = {}
+    for name, handler in new_handlers.items():
+        before = old_handlers[name]
+        if handler == before:
+            continue
+        if (
+            not isinstance(handler, dict)
+            or not isinstance(before, dict)
+            or "filename" not in handler
+        ):
+            return None
+        if handler.get("class") != "logging.FileHandler" or unnamed(handler) != unnamed(before):
+            return None
+        files[name] = handler["filename"]
+    return files
+
+
+def unnamed(handler: dict[str, Any]) -> dict[str, Any]:
+    """A handler's config but its file name."""
+    return {key: value for key, value in handler.items() if key != "filename"}
+
+
+def move_file_handler(handler: logging.FileHandler, filename: Any) -> None:
+    """Close the handler's file and open `filename` in its place, as a new FileHandler of its
+    mode, encoding and delay would."""
+    path = os.path.abspath(os.fspath(filename))
+    if path == handler.baseFilename:
+        return
+    handler.acquire()
+    try:
+        handler.flush()
+        old, handler.baseFilename = handler.stream, path
+        handler.stream = None if handler.delay else handler._open()
+    finally:
+        handler.release()
+    if old is not None:
+        old.close()
 
 
 def assigned(node: DictConfig, values: dict[str, Any]) -> bool:
@@ -138,15 +240,17 @@ def interpolated(node: Any) -> bool:
 def start_seed_job(setup: Launch, template: SeedTemplate, keys: JobKeys) -> Started:
     """Hydra's run_job up to the task for the job of `keys`: its folder, its logging (run.log)
     and .hydra/, from the template."""
-    out_dir, logging = resolve_job(template.scratch, keys)
+    out_dir, values = resolve_job(template.scratch, keys)
     out_dir.mkdir(parents=True, exist_ok=True)
-    template.logging.configure(logging, setup.config.hydra.verbose)
+    log_here = partial(template.logging.configure, values, setup.config.hydra.verbose)
+    log_here()
     subdir = template.base.hydra.output_subdir
     if subdir is not None:
         folder = out_dir / str(subdir)
-        dump_yaml({**template.task, SEED: keys.seed}, "config.yaml", folder)
+        config = {**template.task, SEED: keys.seed}
+        write_text(template.config_text.text(config), "config.yaml", folder)
         hydra = patched(template.hydra, {**keys.hydra(), OUTPUT_DIR: str(out_dir)})
-        dump_yaml(hydra, "hydra.yaml", folder)
+        write_text(template.hydra_text.text(hydra), "hydra.yaml", folder)
         dump_yaml(keys.task, "overrides.yaml", folder)
     ret = started_return(keys.task, None, None)
     name = job_name(keys.override_dirname)
@@ -155,9 +259,8 @@ def start_seed_job(setup: Launch, template: SeedTemplate, keys: JobKeys) -> Star
         partial(composed_task, template.base, keys.seed),
         out_dir,
         name,
-        partial(
-            end_seed_job, setup, ret, partial(template.logging.configure, logging), out_dir, name
-        ),
+        log_here,
+        partial(end_seed_job, ret, log_here, out_dir, name),
     )
 
 
@@ -173,12 +276,12 @@ def resolve_job(scratch: DictConfig, keys: JobKeys) -> tuple[Path, dict[str, Any
     try:
         folder = os.path.join(str(hydra.sweep.dir), str(hydra.sweep.subdir))
         hydra.runtime.output_dir = out_dir = os.path.abspath(folder)
-        logging = hydra.job_logging
-        if logging is not None:
-            logging = cast(dict[str, Any], OmegaConf.to_container(logging, resolve=True))
+        values = hydra.job_logging
+        if values is not None:
+            values = cast(dict[str, Any], OmegaConf.to_container(values, resolve=True))
     finally:
         instance.cfg = previous
-    return Path(out_dir), logging
+    return Path(out_dir), values
 
 
 def patched(container: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
@@ -202,14 +305,13 @@ def composed_task(base: DictConfig, seed: int) -> DictConfig:
 
 
 def end_seed_job(
-    setup: Launch,
     ret: JobReturn,
-    logging: Callable[[Any], None],
+    log_here: Callable[[], None],
     out_dir: Path,
     name: str,
     outcome: str,
 ) -> JobReturn:
-    """Hydra's run_job from the task's end (`ended`), for a job started from the template."""
-    ended(setup, ret, logging, out_dir, name, outcome)
-    configure_log(setup.config.hydra.hydra_logging, setup.config.hydra.verbose)
+    """Hydra's run_job from the task's end (`ended`), for a job started from the template;
+    the sweep's logging comes back after the batch (`troop.app.batched.run_group`)."""
+    ended(ret, log_here, out_dir, name, outcome)
     return ret

@@ -7,9 +7,12 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
 from omegaconf import OmegaConf
 
+from troop.app import batched
+from troop.app.batched import parsed_overrides
 from troop.app.batched_runs import Tallies
 from troop.app.configs import compose_config
 from troop.app.seed_jobs import assigned, interpolated, patched, watched
@@ -88,3 +91,33 @@ def test_the_batch_tallies_add_up_to_what_each_worlds_records_do() -> None:
         assert repr(tally.min_separation) == repr(summed[w].min_separation)
         assert tally.planner_seconds == summed[w].planner_seconds
         assert tally.last is summed[w].last
+
+
+def test_a_seed_variant_of_a_parsed_job_gets_what_the_parser_gives(monkeypatch: Any) -> None:
+    parse = OverridesParser.create().parse_overrides
+    first = ("scenario=two_groups", "seed=7", "planner.w_goal=2")
+    parsed_overrides(first)
+    parses: list[list[str]] = []
+    real = OverridesParser.create
+
+    def counted() -> OverridesParser:
+        parser = real()
+        original = parser.parse_overrides
+        parser.parse_overrides = lambda lines: parses.append(lines) or original(lines)  # type: ignore[method-assign]
+        return parser
+
+    monkeypatch.setattr(batched.OverridesParser, "create", counted)
+    for seed in ("seed=0", "seed=8", "seed=123456789012345678901234567890"):
+        job = ("scenario=two_groups", seed, "planner.w_goal=2")
+        assert list(parsed_overrides(job)) == parse(list(job))
+    assert parses == []  # none of them parsed
+    others = [
+        ("scenario=two_groups", "seed=07", "planner.w_goal=2"),  # not a decimal int: parsed
+        ("scenario=two_groups", "seed=-1", "planner.w_goal=2"),
+        ("scenario=two_groups", "+seed=9", "planner.w_goal=2"),
+        ("scenario=swarm", "seed=8", "planner.w_goal=2"),  # another group
+        ("seed=8", "seed=9"),
+    ]
+    for job in others:
+        assert list(parsed_overrides(job)) == parse(list(job))
+    assert parses == [list(job) for job in others]
