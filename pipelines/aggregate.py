@@ -31,7 +31,7 @@ from typing import Any, NamedTuple
 import pandas as pd
 import yaml
 
-from pipelines import stats
+from pipelines import stats, yaml_blocks
 from pipelines.integrity import mismatch, read_recorded
 from pipelines.metrics import cached_metrics
 from pipelines.read import LogError
@@ -64,7 +64,6 @@ NUMERIC = (
 )
 RATES = ("success", "all_arrived")
 CHOICE = "choices."  # the prefix of the config-group choice columns: choices.planner
-YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml if there: hydra.yaml is long
 
 
 def find_runs(paths: list[Path]) -> list[Path]:
@@ -84,9 +83,10 @@ def find_runs(paths: list[Path]) -> list[Path]:
 
 
 def read_yaml(path: Path) -> Any:
-    """The YAML document at `path`; None if it cannot be read."""
+    """The YAML document at `path`, its values shared with other jobs' (read, never changed:
+    `yaml_blocks`); None if it cannot be read."""
     try:
-        return yaml.load(path.read_bytes(), Loader=YAML_LOADER)
+        return yaml_blocks.load(path.read_bytes())
     except (OSError, ValueError, yaml.YAMLError):
         return None
 
