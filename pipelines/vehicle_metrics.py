@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 
 from pipelines.read import LogError, LoggedPose, LogHead, unpacked
 
@@ -50,6 +49,8 @@ def nearest_among_pairs(positions: np.ndarray) -> np.ndarray:
 def nearest_by_tree(positions: np.ndarray) -> np.ndarray:
     """(m, D), m >= 2 -> (m,): each vehicle's nearest other one found by a KD-tree (a
     coinciding one: at 0, whichever it names), the distance to it measured by `squared`."""
+    from scipy.spatial import cKDTree  # loads only when a tree is built (~0.1 s)
+
     nearest = np.asarray(cKDTree(positions).query(positions, k=2)[1])[:, 1]  # [0]: itself
     return np.sqrt(squared(positions - positions[nearest]))
 

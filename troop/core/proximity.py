@@ -17,9 +17,9 @@ any two worlds at least APART apart. Arrays: positions (m, D), world (m,) int, p
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from troop.core.geometry import squared_norms
 
@@ -92,7 +92,7 @@ class Proximity:
         cover = self.within_blocks() if self.blocks() is not None else self.covering(radius)
         if cover is None:  # a tree of its own, reaching SKIN farther: it becomes an origin
             radius *= 1.0 + SKIN
-            tree = cKDTree(self.points(), balanced_tree=False)
+            tree = kd_tree(self.points())
             found = tree.query_pairs(radius, output_type="ndarray")  # i < j
             m = len(self.positions)
             cover, self.origin = column_pairs(np.sort(found[:, 0] * m + found[:, 1]), m), None
@@ -128,7 +128,7 @@ class Proximity:
             return nearest_in_blocks(blocks[worlds])
         points = self.points()
         chosen = np.ones(len(points), dtype=bool) if self.world is None else worlds[self.world]
-        distances, _ = cKDTree(points, balanced_tree=False).query(points[chosen], k=2)
+        distances, _ = kd_tree(points).query(points[chosen], k=2)
         nearest = np.asarray(distances)[:, 1]  # asarray: no copy, types the array
         owner = None if self.world is None else self.world[chosen]
         return self.per_world(np.where(nearest < APART, nearest, np.inf), owner)[worlds]
@@ -139,10 +139,10 @@ class Proximity:
         return pairs_of_blocks(worlds, len(self.positions) // worlds)
 
     def blocks(self) -> np.ndarray | None:
-        """(W, m, D) positions when the labels are W worlds of m <= DENSE vehicles, rows
-        world-major (a batch's), else None."""
+        """(W, m, D) positions when there are W worlds of m <= DENSE vehicles (one world
+        without labels; with labels, rows world-major: a batch's), else None."""
         if self.world is None:
-            return None
+            return self.positions[None] if len(self.positions) <= DENSE else None
         worlds = self.n_worlds
         m = len(self.positions) // worlds
         if m > DENSE or worlds * m != len(self.positions):
@@ -150,6 +150,13 @@ class Proximity:
         if not np.array_equal(self.world, np.repeat(np.arange(worlds), m)):
             return None
         return self.positions.reshape(worlds, m, -1)
+
+
+def kd_tree(points: np.ndarray) -> Any:
+    """A KD-tree of (m, k) points (scipy.spatial loads only when a tree is built: ~0.1 s)."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(points, balanced_tree=False)
 
 
 @functools.lru_cache(maxsize=16)

@@ -26,7 +26,6 @@ from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from troop.config.schema import SensingConfig, SensingMemory
 from troop.core.proximity import Proximity
@@ -95,6 +94,8 @@ def pairs_within(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Candidate (vehicle, obstacle) pairs at most `reach` (a little more) apart, sorted by
     vehicle then obstacle, from two KD-trees: for exact filtering by the caller."""
+    from scipy.spatial import cKDTree  # loads only when trees are built (~0.1 s)
+
     found = cKDTree(positions).sparse_distance_matrix(
         cKDTree(centres), reach * (1 + 1e-9) + 1e-12, output_type="ndarray"
     )

@@ -147,14 +147,16 @@ def test_poses_moved_from_pose_to_pose_get_the_pairs_of_trees_of_their_own(
 def test_small_worlds_of_one_size_get_the_pairs_and_separation_of_a_tree(
     seed: int, worlds: int, m: int, close: bool
 ) -> None:
-    """Worlds of m <= DENSE vehicles each, world-major (a batch): their pairs and nearest
-    pairs over all pairs of each world give every world the pairs and the separation a tree of
-    its own gives, bit for bit (twins too), at this pose and a moved one."""
+    """Worlds of m <= DENSE vehicles each, world-major (a batch), or one world without labels
+    (a run alone): their pairs and nearest pairs over all pairs of each world give every world
+    the pairs and the separation a tree of its own gives, bit for bit (twins too), at this pose
+    and a moved one."""
     rng = np.random.default_rng(seed)
     positions = rng.uniform(-30.0, 30.0, (worlds * m, 2)) * (0.01 if close else 1.0)
     positions[rng.random(worlds * m) < 0.1] = positions[0]
     world = np.repeat(np.arange(worlds), m)
-    proximity = Proximity(positions, world)
+    labelled = worlds > 1 or rng.random() < 0.5  # one world: labelled or not (a run alone)
+    proximity = Proximity(positions, world if labelled else None)
     assert proximity.blocks() is not None
     expected = [tree_smallest(positions[v]) for v in blocks(world)]
     assert proximity.smallest().tolist() == expected
