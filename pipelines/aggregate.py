@@ -87,7 +87,7 @@ def read_yaml(path: Path) -> Any:
     `yaml_blocks`); None if it cannot be read."""
     try:
         return yaml_blocks.load(path.read_bytes())
-    except (OSError, ValueError, yaml.YAMLError):
+    except Exception:  # unreadable, not YAML, or YAML the safe loader cannot construct
         return None
 
 

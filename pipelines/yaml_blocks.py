@@ -6,9 +6,9 @@ mapping of those blocks, each parsed alone. A block whose body is itself such a 
 spaces in (Hydra's `hydra:` key, its `runtime:`) is cut the same way, down to DEPTH levels,
 each piece parsed under the lines of the keys above it. A block is parsed once per distinct
 text and its value shared: what `load` returns is not to be changed. A document or block that
-does not parse this way (a comment or a directive at column 0, an alias to another block's
-anchor, a piece that is not one key, text that is not UTF-8) is parsed whole, as yaml.load
-parses it.
+does not parse this way (a comment, a directive or a document start at column 0, a merge key,
+an alias to another block's anchor, a piece that is not one key or that raises, text that is
+not UTF-8) is parsed whole, as yaml.load parses it.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml if there
 INDENT = "  "  # a nested block's indentation (PyYAML's and Hydra's)
 DEPTH = 2  # levels of nested blocks cut
 CACHED = 1 << 14  # pieces kept (a sweep's distinct pieces are far fewer)
+WHOLE = ("<<", "---")  # a merge key (its place among the keys matters) or a document start
 
 known: dict[tuple[int, str], dict[Any, Any]] = {}  # (depth, piece under its keys' lines) ->
 # its key and value there (the same text is one key at depth 0, its inner key at depth 1)
@@ -66,8 +67,9 @@ def block_entry(block: str, depth: int, heads: str) -> dict[Any, Any] | None:
 
 
 def cut(text: str, indent: str) -> list[str] | None:
-    """`text` cut before each line that starts at `indent` (None unless the first one does):
-    a piece that is not one key there does not parse as one (`parsed_entry`)."""
+    """`text` cut before each line that starts at `indent` (None unless the first one does, or
+    when a piece is a merge key or a document start): a piece that is not one key there does not
+    parse as one (`parsed_entry`)."""
     lines = text.splitlines(keepends=True)
     n = len(indent)
     starts = [
@@ -75,7 +77,8 @@ def cut(text: str, indent: str) -> list[str] | None:
     ]
     if not starts or starts[0] != 0:
         return None
-    return ["".join(lines[a:b]) for a, b in zip(starts, [*starts[1:], len(lines)], strict=True)]
+    pieces = ["".join(lines[a:b]) for a, b in zip(starts, [*starts[1:], len(lines)], strict=True)]
+    return None if any(p.startswith(WHOLE, n) for p in pieces) else pieces
 
 
 def nested(block: str, depth: int, heads: str) -> dict[Any, Any] | None:
@@ -94,7 +97,7 @@ def parsed_entry(text: str, depth: int) -> dict[Any, Any] | None:
     None if it holds anything else or does not parse."""
     try:
         value = yaml.load(text, Loader=LOADER)
-    except (yaml.YAMLError, ValueError):
+    except Exception:  # the whole document's parse says what is wrong
         return None
     found = None
     for _ in range(depth + 1):

@@ -69,6 +69,8 @@ class BatchJob:
         """Close what the job opened as incomplete after `error`; an exception is its failure
         (failed.json), a signal leaves it as it is."""
         current, self.current = self.current, None
+        with suppress(Exception):  # what its recorders say goes to its run.log, if that can be
+            self.log_here()
         try:
             if current is not None:
                 try:

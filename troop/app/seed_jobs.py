@@ -97,22 +97,27 @@ class JobLogging:
     `hydra.job_logging` values, from one config node set to them (a node made per job costs more
     than the logging). When what it configured last is still in place and the job's values
     differ from those only in the file names of FileHandlers on the root logger, those handlers
-    are moved to the job's files instead (what a new configure_log would leave but cheaper)."""
+    are moved to the job's files instead (what a new configure_log would leave but cheaper). A
+    job's file opened again (at its run's end, after other jobs started) is appended to, whatever
+    the handler's mode: its lines so far stay, as in the one opening of Hydra's run_job."""
 
     def __init__(self) -> None:
         self.node: DictConfig | None = None
         self.installed: Installed | None = None  # what it configured last
+        self.opened: set[str] = set()  # the files its FileHandlers opened (absolute)
 
     def configure(self, values: dict[str, Any] | None, verbose: Any) -> None:
         """Point the logging at the job of these resolved values (None: Hydra's default)."""
         if values is not None and self.moved(values, verbose):
             return
-        if values is not None and (self.node is None or not assigned(self.node, values)):
-            self.node = OmegaConf.create(values)
+        given = None if values is None else appending(values, self.opened)
+        if given is not None and (self.node is None or not assigned(self.node, given)):
+            self.node = OmegaConf.create(given)
         self.installed = None
-        configure_log(None if values is None else self.node, verbose)  # type: ignore[arg-type]
+        configure_log(None if given is None else self.node, verbose)  # type: ignore[arg-type]
         if values is not None:
             self.installed = Installed(values, verbose, *root_state())
+            self.opened |= {path for _, path in file_handlers(values)}
 
     def moved(self, values: dict[str, Any], verbose: Any) -> bool:
         """Move the file handlers to the job's files if only their names differ -> whether so."""
@@ -124,7 +129,10 @@ class JobLogging:
         if files is None or any(type(handlers.get(n)) is not logging.FileHandler for n in files):
             return False
         for name, filename in files.items():
-            move_file_handler(cast(logging.FileHandler, handlers[name]), filename)
+            path = os.path.abspath(os.fspath(filename))
+            mode = "a" if path in self.opened else values["handlers"][name].get("mode", "a")
+            move_file_handler(cast(logging.FileHandler, handlers[name]), path, mode)
+            self.opened.add(path)
         self.installed = Installed(values, verbose, *root_state())
         return True
 
@@ -185,16 +193,38 @@ def unnamed(handler: dict[str, Any]) -> dict[str, Any]:
     return {key: value for key, value in handler.items() if key != "filename"}
 
 
-def move_file_handler(handler: logging.FileHandler, filename: Any) -> None:
-    """Close the handler's file and open `filename` in its place, as a new FileHandler of its
-    mode, encoding and delay would."""
-    path = os.path.abspath(os.fspath(filename))
+def file_handlers(values: dict[str, Any]) -> list[tuple[str, str]]:
+    """(name, absolute file name) of the FileHandlers of a logging config."""
+    handlers = values.get("handlers")
+    return [
+        (name, os.path.abspath(os.fspath(handler["filename"])))
+        for name, handler in (handlers.items() if isinstance(handlers, dict) else [])
+        if isinstance(handler, dict)
+        and handler.get("class") == "logging.FileHandler"
+        and "filename" in handler
+    ]
+
+
+def appending(values: dict[str, Any], opened: set[str]) -> dict[str, Any]:
+    """A logging config with mode "a" for its FileHandlers of files in `opened`."""
+    again = [name for name, path in file_handlers(values) if path in opened]
+    if not again:
+        return values
+    handlers = {**values["handlers"]}
+    for name in again:
+        handlers[name] = {**handlers[name], "mode": "a"}
+    return {**values, "handlers": handlers}
+
+
+def move_file_handler(handler: logging.FileHandler, path: str, mode: str) -> None:
+    """Close the handler's file and open `path` (absolute) in its place in `mode`, as a new
+    FileHandler of that mode and the handler's encoding and delay would."""
     if path == handler.baseFilename:
         return
     handler.acquire()
     try:
         handler.flush()
-        old, handler.baseFilename = handler.stream, path
+        old, handler.baseFilename, handler.mode = handler.stream, path, mode
         handler.stream = None if handler.delay else handler._open()
     finally:
         handler.release()

@@ -4,15 +4,19 @@ give it, whether its file handler is moved there or the logging is configured an
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from types import SimpleNamespace
+from typing import Any, cast
 
 import pytest
 from hydra.core.utils import configure_log
 from omegaconf import OmegaConf
 
+from troop.app import batched_runs
+from troop.app.batched_runs import BatchJob
 from troop.app.seed_jobs import JobLogging, file_moves
+from troop.app.session import OpenRun
 
 
 def job_logging(folder: Path, form: str = "%(message)s") -> dict[str, Any]:
@@ -119,3 +123,55 @@ def test_only_file_names_of_file_handlers_are_moves(tmp_path: Path) -> None:
     rotating = {**b["handlers"]["file"], "class": "logging.handlers.RotatingFileHandler"}
     assert file_moves(a, {**b, "handlers": {**b["handlers"], "file": rotating}}) is None
     assert file_moves(a, {**b, "handlers": {"file": b["handlers"]["file"]}}) is None
+
+
+def test_a_failing_job_closes_its_recorders_with_its_own_logging(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Job a ended (the logging points at a's run.log); job b's recorder write then fails:
+    what b's recorders say on closing goes to b's run.log, not a's."""
+    a, b = folders(tmp_path, 2)
+    jobs = JobLogging()
+
+    def log_here(folder: Path) -> Callable[[], None]:
+        return lambda: jobs.configure(job_logging(folder), False)
+
+    class Recording:
+        def close(self, error: BaseException | None = None) -> None:
+            logging.getLogger("troop").warning("the Rerun stream was not fully delivered")
+
+    monkeypatch.setattr(batched_runs, "job_error", lambda out_dir, name, error: "failed")
+    first = BatchJob({}, lambda: OmegaConf.create(), a, "a", log_here(a), lambda outcome: None)
+    second = BatchJob({}, lambda: OmegaConf.create(), b, "b", log_here(b), lambda outcome: None)
+    first.log_here()
+    logging.getLogger("troop.job").info("a ended")
+    second.current = cast(OpenRun, SimpleNamespace(recording=Recording()))
+    second.fail(RuntimeError("a recorder's write failed"))
+    logging.getLogger().handlers[1].flush()
+    assert (a / "run.log").read_text() == "a ended\n"
+    assert (b / "run.log").read_text() == "the Rerun stream was not fully delivered\n"
+
+
+def test_a_file_handler_of_mode_w_truncates_a_jobs_run_log_once(tmp_path: Path) -> None:
+    """With `mode: w`, a run.log left by an earlier attempt is truncated when the job starts;
+    its lines at the start stay when the logging comes back to it at its end, moved there or
+    configured anew."""
+    a, b = folders(tmp_path, 2)
+    (a / "run.log").write_text("an earlier attempt\n")
+    writing = {}
+    for folder in (a, b):
+        values = job_logging(folder)
+        values["handlers"]["file"]["mode"] = "w"
+        writing[folder] = values
+    jobs = JobLogging()
+    for folder in (a, b):  # the jobs start
+        jobs.configure(writing[folder], False)
+        logging.getLogger("troop.job").info(f"redoing {folder.name}")
+    jobs.configure(writing[a], False)  # a ends: moved back
+    logging.getLogger("troop.job").info("a ended")
+    configure_log(None, False)  # type: ignore[arg-type]  # the sweep's logging in between
+    jobs.configure(writing[b], False)  # b ends: configured anew
+    logging.getLogger("troop.job").info("b ended")
+    logging.getLogger().handlers[1].flush()
+    assert (a / "run.log").read_text() == f"redoing {a.name}\na ended\n"
+    assert (b / "run.log").read_text() == f"redoing {b.name}\nb ended\n"

@@ -38,7 +38,7 @@ def test_any_dumped_document_reads_as_yaml_load_reads_it(document: Any, unicode:
         text = yaml.safe_dump(
             document, default_flow_style=style, allow_unicode=unicode, sort_keys=False
         )
-        assert load(text.encode()) == whole(text.encode())
+        assert same(load(text.encode()), whole(text.encode()))
 
 
 @pytest.mark.parametrize(
@@ -65,17 +65,30 @@ def test_any_dumped_document_reads_as_yaml_load_reads_it(document: Any, unicode:
         "'quoted': 1\n\"double\": 2\n",
         "a: 1\r\nb:\r\n  c: 2\r\n",
         "a: b: c\n",
+        "b: 2\n<<: {b: 1}\n",  # a merge key after the key it merges: its place matters
+        "h:\n  a: 1\n  <<: {a: 2}\n",
+        "a: 1\n<<: {c: 3}\n",  # the merged key first
+        "a: 1\n--- {b: 2}\n",  # a second document on the marker's line
+        "a: 1\n--- !!map {b: 2}\n",
+        "a: !!bool x\nb: [\n",  # a piece the loader cannot construct, then a syntax error
+        "a: !!int ''\n---\nb: 1\n",
+        "a: !!bool x\n",  # not YAML's error: the loader's own (KeyError)
     ],
 )
 def test_documents_that_are_not_plain_blocks_read_as_yaml_load_reads_them(text: str) -> None:
     data = text.encode()
     try:
         expected = whole(data)
-    except yaml.YAMLError as error:
+    except Exception as error:
         with pytest.raises(type(error)):
             load(data)
         return
-    assert load(data) == expected
+    assert same(load(data), expected)
+
+
+def same(a: Any, b: Any) -> bool:
+    """Equal, keys in the same order too."""
+    return bool(a == b) and repr(a) == repr(b)
 
 
 def test_bytes_that_are_not_utf8_read_as_yaml_load_reads_them() -> None:
@@ -122,7 +135,7 @@ def test_jobs_that_share_blocks_read_as_yaml_load_reads_them(first: Any, data: A
     second = changed(first, path, data.draw(documents))
     for document in (first, second):
         text = yaml.safe_dump(document, default_flow_style=False, sort_keys=False).encode()
-        assert load(text) == whole(text)
+        assert same(load(text), whole(text))
 
 
 def changed(node: Any, path: list[int], value: Any) -> Any:
