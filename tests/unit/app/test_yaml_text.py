@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any, cast
 
+from hydra import compose, initialize_config_module
+from hydra.core.global_hydra import GlobalHydra
 from hypothesis import given
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
@@ -56,10 +58,12 @@ def leaf_paths(node: dict[str, Any], parents: tuple[str, ...] = ()) -> list[str]
 
 def hydra_section() -> dict[str, Any]:
     """A real composed config's Hydra section, as .hydra/hydra.yaml holds it."""
-    from hydra import compose, initialize_config_module
-
-    with initialize_config_module(config_module="conf", version_base="1.3"):
-        config = compose("config", overrides=["seed=3"], return_hydra_config=True)
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module(version_base="1.3", config_module="troop.conf"):
+            config = compose("config", overrides=["seed=3"], return_hydra_config=True)
+    finally:
+        GlobalHydra.instance().clear()
     hydra = OmegaConf.to_container(config.hydra, enum_to_str=True)
     assert isinstance(hydra, dict)
     return {"hydra": hydra}
