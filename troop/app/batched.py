@@ -309,13 +309,14 @@ def start_composed(setup: Launch, config: DictConfig) -> Started:
     from troop.app.configs import resolved_config
 
     begun = begin_job(setup, config)
+    log_here = partial(composed_logging, setup, begun)
     return Started(
         resolved_config(begun.task_cfg),
         lambda: begun.task_cfg,
         Path(config.hydra.runtime.output_dir),
         job_name(config.hydra.job.override_dirname),
-        partial(composed_logging, setup, begun),
-        partial(end_job, setup, begun),
+        log_here,
+        partial(end_job, setup, begun, log_here),
     )
 
 
@@ -402,12 +403,11 @@ def write_text(text: str, filename: str, folder: Path) -> None:
         file.write(text)
 
 
-def end_job(setup: Launch, begun: Begun, outcome: str) -> JobReturn:
+def end_job(setup: Launch, begun: Begun, log_here: Callable[[], None], outcome: str) -> JobReturn:
     """Hydra's run_job from the task's end: `ended`, then on_job_end (the sweep's logging
     comes back after the batch: `run_group`)."""
     config, ret = begun.config, begun.ret
     name = job_name(config.hydra.job.override_dirname)
-    log_here = partial(composed_logging, setup, begun)
     ended(ret, log_here, Path(config.hydra.runtime.output_dir), name, outcome)
     previous = HydraConfig.instance().cfg
     HydraConfig.instance().cfg = ret.hydra_cfg  # type: ignore[assignment]  # begin_job's
@@ -422,9 +422,9 @@ def ended(
     out_dir: Path,
     name: str,
     outcome: str,
-) -> None:
+) -> JobReturn:
     """A job's end as run_job's: its outcome in its run.log (`log_here` points the logging
-    there) and a progress line on a terminal, as `troop.app.jobs` writes them; its JobReturn
+    there) and a progress line on a terminal, as `troop.app.jobs` writes them -> its JobReturn,
     completed."""
     from troop.app.jobs import report
 
@@ -434,3 +434,4 @@ def ended(
     ret.status = JobStatus.COMPLETED
     ret.task_name = JobRuntime.instance().get("name")
     _flush_loggers()
+    return ret

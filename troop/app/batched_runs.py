@@ -146,6 +146,7 @@ def step_together(jobs: Sequence[BatchJob]) -> None:
     for job in jobs:
         assert job.prepared is not None
         try:
+            job.log_here()  # what its recorders say on opening goes to its run.log
             job.current = job.claim.enter_context(
                 opened(job.prepared, job.out_dir, job.started, True)
             )

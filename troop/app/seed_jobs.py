@@ -19,14 +19,14 @@ from __future__ import annotations
 import copy
 import logging
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
 from hydra.core.hydra_config import HydraConfig
-from hydra.core.utils import JobReturn, configure_log
+from hydra.core.utils import configure_log
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
@@ -290,7 +290,7 @@ def start_seed_job(setup: Launch, template: SeedTemplate, keys: JobKeys) -> Star
         out_dir,
         name,
         log_here,
-        partial(end_seed_job, ret, log_here, out_dir, name),
+        partial(ended, ret, log_here, out_dir, name),  # the sweep's logging: after the batch
     )
 
 
@@ -332,16 +332,3 @@ def composed_task(base: DictConfig, seed: int) -> DictConfig:
     cfg = task_config(base)
     OmegaConf.update(cfg, SEED, seed, merge=True)
     return cfg
-
-
-def end_seed_job(
-    ret: JobReturn,
-    log_here: Callable[[], None],
-    out_dir: Path,
-    name: str,
-    outcome: str,
-) -> JobReturn:
-    """Hydra's run_job from the task's end (`ended`), for a job started from the template;
-    the sweep's logging comes back after the batch (`troop.app.batched.run_group`)."""
-    ended(ret, log_here, out_dir, name, outcome)
-    return ret

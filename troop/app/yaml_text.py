@@ -40,6 +40,10 @@ class TemplateText:
     def __init__(self, template: dict[str, Any], paths: Sequence[str]) -> None:
         changed = [tuple(path.split(".")) for path in paths]
         self.blocks = cut(template, (), changed)  # (parents, key, on a path) in text order
+        self.written = [  # per block, its parents' header lines the block before wrote
+            common_length(parents, self.blocks[i - 1][0] if i else ())
+            for i, (parents, _, _) in enumerate(self.blocks)
+        ]
         self.fixed = [
             None if moving else self.block(template, i)
             for i, (_, _, moving) in enumerate(self.blocks)
@@ -61,13 +65,12 @@ class TemplateText:
         """The text of block `index` of `config`: its parents' header lines that the block
         before did not write, then its key and value."""
         parents, key, _ = self.blocks[index]
-        shared = common_length(parents, self.blocks[index - 1][0] if index else ())
         node: Any = {key: value_at(config, (*parents, key))}
         for parent in reversed(parents):
             node = {parent: node}
         text = yaml_text(node)
         start = 0
-        for _ in range(shared):  # one header line per parent already written
+        for _ in range(self.written[index]):  # one header line per parent already written
             start = text.index("\n", start) + 1
         return text[start:]
 
