@@ -13,6 +13,9 @@ one), then the totals.
 
 from __future__ import annotations
 
+from troop import kernels  # noqa: F401  (first, before numpy: it pins numpy's kernels)
+
+# isort: split
 import argparse
 import time
 from dataclasses import replace

@@ -19,6 +19,9 @@ the safe-distance rule, arrivals, the smallest separation).
 
 from __future__ import annotations
 
+from troop import kernels  # noqa: F401  (first, before numpy: it pins numpy's kernels)
+
+# isort: split
 import argparse
 import itertools
 import math

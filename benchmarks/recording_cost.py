@@ -12,6 +12,9 @@ and 1000 vehicles (N = 72), best of `--repeats` timings of many calls.
 
 from __future__ import annotations
 
+from troop import kernels  # noqa: F401  (first, before numpy: it pins numpy's kernels)
+
+# isort: split
 import argparse
 import statistics
 import subprocess

@@ -30,6 +30,9 @@ N = 72 and N = 200 directions on the sphere (their floor counts their N).
 
 from __future__ import annotations
 
+from troop import kernels  # noqa: F401  (first, before numpy: it pins numpy's kernels)
+
+# isort: split
 import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core; before numpy loads OpenBLAS

@@ -2,5 +2,9 @@
 
 Rooms: `core` (plain numpy), `config` (the schema), `record` (output formats), `app` (the Hydra
 command); `log_contract` and `atomic` are leaves that `pipelines` may use too. See
-docs/architecture.md.
+docs/architecture.md. Importing troop first pins numpy's kernels (`troop.kernels`).
 """
+
+from troop.kernels import pin
+
+pin()

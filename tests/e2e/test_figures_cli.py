@@ -122,12 +122,14 @@ def test_no_arguments_is_a_usage_error(cli: Cli) -> None:
 
 
 def test_does_not_import_the_simulator(cli: Cli) -> None:
-    """Of troop, the figures stage loads only the two leaves it may use (the log contract and
-    atomic writing, see troop/__init__.py), and neither Hydra nor the simulator."""
+    """Of troop, the figures stage loads only the leaves it may use (the log contract and
+    atomic writing, see troop/__init__.py, and the kernel pins that importing troop runs), and
+    neither Hydra nor the simulator."""
     check = (
         "import sys, pipelines.figures; "
         "troop = sorted(m for m in sys.modules if m == 'troop' or m.startswith('troop.')); "
-        "assert set(troop) <= {'troop', 'troop.log_contract', 'troop.atomic'}, troop; "
+        "leaves = {'troop', 'troop.log_contract', 'troop.atomic', 'troop.kernels'}; "
+        "assert set(troop) <= leaves, troop; "
         "assert 'hydra' not in sys.modules"
     )
     result = cli.python("-c", check)

@@ -1,5 +1,8 @@
 """Golden logs: today's scenarios keep their bytes while new options are off. The digests are
-those of the first logs of this format (kept identical through every change since)."""
+those of the first logs of this format (kept identical through every change since), but for
+two_groups seed=3's: its first digest, 5f9c203c...dbdaf, was a CPU with AVX-512's, whose numpy
+exponentials differ in the last bit; since `troop.kernels` every x86-64 CPU with AVX2 logs
+the bytes an AVX2 machine (an AMD EPYC here) logged then and logs now."""
 
 from __future__ import annotations
 
@@ -13,7 +16,7 @@ from troop.log_contract import LOG_FILE
 GOLDEN = {
     "two_groups seed=3": (
         ("scenario=two_groups", "seed=3"),
-        "5f9c203c94066c68c28edecca696a97c96c9231666be3251ba04bf89fa1dbdaf",
+        "ab32381a3d755acb9fb757e88031820e871eeb2571211d053213bf4a35793109",
     ),
     "passino deterministic": (
         ("scenario=passino", "planner.perturbation.enabled=false"),

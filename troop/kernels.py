@@ -1,0 +1,56 @@
+"""The same numpy and OpenBLAS kernels on every x86-64 CPU, so a run's bits do not depend on
+the CPU it ran on.
+
+numpy chooses its loops when it loads, by the CPU: on one with AVX-512 (numpy's X86_V4) its
+float64 `exp` and `log` are its own vector code, which differs from the C library's in the last
+bit for a few inputs in a hundred; on a CPU with AVX2 alone (X86_V3) they are the C library's.
+A run is chaotic enough that one such bit changes its log: `two_groups seed=3` logged other
+bytes on an AMD EPYC (AVX2) than on the AVX-512 machine its golden digest came from. OpenBLAS
+likewise picks its kernels by the CPU (Haswell's on AVX2, SkylakeX's on AVX-512).
+
+So before numpy loads (`troop/__init__.py` calls `pin` first), numpy's X86_V4 loops are turned
+off (`NPY_DISABLE_CPU_FEATURES`) and, on a CPU with AVX2 and FMA, OpenBLAS is held to its
+Haswell kernels (`OPENBLAS_CORETYPE`): every such CPU then runs what an AVX2 machine runs. A
+value the user set is kept (an empty one lets numpy use AVX-512 again: faster exponentials, other
+bits). Standard library only: this runs before anything else of troop.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+NUMPY_FEATURES = "NPY_DISABLE_CPU_FEATURES"
+AVX512_TARGETS = "X86_V4 AVX512_ICL AVX512_SPR"  # numpy >= 2.4's dispatch targets above AVX2
+BLAS_CORE = "OPENBLAS_CORETYPE"
+BLAS_KERNELS = "Haswell"  # what OpenBLAS runs on a CPU with AVX2 and FMA but no AVX-512
+CPU_FLAGS = Path("/proc/cpuinfo")
+
+
+def pin() -> None:
+    """Set both variables (unless set) for numpy and OpenBLAS to read when they load; nothing if
+    numpy is loaded already (then what it chose stays: import troop before numpy)."""
+    if "numpy" not in sys.modules:
+        for name, value in pins(cpu_flags()).items():
+            os.environ.setdefault(name, value)
+
+
+def pins(flags: set[str]) -> dict[str, str]:
+    """The variables to set on a CPU of these feature flags (Linux's names)."""
+    if {"avx2", "fma"} <= flags:
+        return {NUMPY_FEATURES: AVX512_TARGETS, BLAS_CORE: BLAS_KERNELS}
+    return {NUMPY_FEATURES: AVX512_TARGETS}
+
+
+def cpu_flags() -> set[str]:
+    """The CPU's feature flags as Linux lists them (empty elsewhere, or if unreadable)."""
+    try:
+        text = CPU_FLAGS.read_text()
+    except OSError:
+        return set()
+    for line in text.splitlines():
+        name, _, flags = line.partition(":")
+        if name.strip() == "flags":
+            return set(flags.split())
+    return set()
