@@ -1,5 +1,5 @@
-"""The same numpy and OpenBLAS kernels on every x86-64 CPU, so a run's bits do not depend on
-the CPU it ran on.
+"""The same numpy and OpenBLAS kernels on every x86-64 CPU with AVX2, so a run's bits do not
+depend on which of them it ran on.
 
 numpy chooses its loops when it loads, by the CPU: on one with AVX-512 (numpy's X86_V4) its
 float64 `exp` and `log` are its own vector code, which differs from the C library's in the last
@@ -18,6 +18,7 @@ bits). Standard library only: this runs before anything else of troop.
 from __future__ import annotations
 
 import os
+import platform
 import sys
 from pathlib import Path
 
@@ -26,18 +27,22 @@ AVX512_TARGETS = "X86_V4 AVX512_ICL AVX512_SPR"  # numpy >= 2.4's dispatch targe
 BLAS_CORE = "OPENBLAS_CORETYPE"
 BLAS_KERNELS = "Haswell"  # what OpenBLAS runs on a CPU with AVX2 and FMA but no AVX-512
 CPU_FLAGS = Path("/proc/cpuinfo")
+X86_64 = {"x86_64", "amd64"}  # platform.machine(), lowered: Linux's and macOS's; Windows's
 
 
 def pin() -> None:
     """Set both variables (unless set) for numpy and OpenBLAS to read when they load; nothing if
     numpy is loaded already (then what it chose stays: import troop before numpy)."""
     if "numpy" not in sys.modules:
-        for name, value in pins(cpu_flags()).items():
+        for name, value in pins(platform.machine(), cpu_flags()).items():
             os.environ.setdefault(name, value)
 
 
-def pins(flags: set[str]) -> dict[str, str]:
-    """The variables to set on a CPU of these feature flags (Linux's names)."""
+def pins(machine: str, flags: set[str]) -> dict[str, str]:
+    """The variables to set on a CPU of this architecture (`platform.machine()`) and these
+    feature flags (Linux's names): none off x86-64, where numpy has no X86_V4 to turn off."""
+    if machine.lower() not in X86_64:
+        return {}
     if {"avx2", "fma"} <= flags:
         return {NUMPY_FEATURES: AVX512_TARGETS, BLAS_CORE: BLAS_KERNELS}
     return {NUMPY_FEATURES: AVX512_TARGETS}

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -50,8 +51,10 @@ def test_importing_troop_sets_both_before_numpy_loads() -> None:
     names = [kernels.NUMPY_FEATURES, kernels.BLAS_CORE]
     unloaded, values = json.loads(fresh_python(FIRST % names))
     assert unloaded
-    assert values == {**dict.fromkeys(names), **kernels.pins(kernels.cpu_flags())}
-    assert values[kernels.NUMPY_FEATURES] == "X86_V4 AVX512_ICL AVX512_SPR"
+    pinned = kernels.pins(platform.machine(), kernels.cpu_flags())
+    assert values == {**dict.fromkeys(names), **pinned}
+    if platform.machine().lower() in kernels.X86_64:
+        assert values[kernels.NUMPY_FEATURES] == "X86_V4 AVX512_ICL AVX512_SPR"
 
 
 def test_a_value_the_user_set_is_kept() -> None:
@@ -67,13 +70,14 @@ def test_nothing_is_set_once_numpy_is_loaded(monkeypatch: pytest.MonkeyPatch) ->
     assert kernels.NUMPY_FEATURES not in os.environ
 
 
-def test_openblas_is_held_only_where_haswell_kernels_run() -> None:
-    assert kernels.pins({"avx2", "fma", "avx512f"}) == {
+def test_pins_only_where_the_kernels_exist() -> None:
+    assert kernels.pins("x86_64", {"avx2", "fma", "avx512f"}) == {
         kernels.NUMPY_FEATURES: kernels.AVX512_TARGETS,
         kernels.BLAS_CORE: "Haswell",
     }
-    assert kernels.pins({"avx2"}) == {kernels.NUMPY_FEATURES: kernels.AVX512_TARGETS}
-    assert kernels.pins(set()) == {kernels.NUMPY_FEATURES: kernels.AVX512_TARGETS}
+    assert kernels.pins("AMD64", {"avx2"}) == {kernels.NUMPY_FEATURES: kernels.AVX512_TARGETS}
+    assert kernels.pins("x86_64", set()) == {kernels.NUMPY_FEATURES: kernels.AVX512_TARGETS}
+    assert kernels.pins("aarch64", {"avx2", "fma"}) == {}  # numpy would warn of X86_V4 there
 
 
 def test_cpu_flags_read_from_linuxs_list(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
