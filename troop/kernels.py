@@ -3,7 +3,7 @@ depend on which of them it ran on.
 
 numpy chooses its loops when it loads, by the CPU: on one with AVX-512 (numpy's X86_V4) its
 float64 `exp` and `log` are its own vector code, which differs from the C library's in the last
-bit for a few inputs in a hundred; on a CPU with AVX2 alone (X86_V3) they are the C library's.
+bit for some inputs; on a CPU with AVX2 alone (X86_V3) they are the C library's.
 A run is chaotic enough that one such bit changes its log: `two_groups seed=3` logged other
 bytes on an AMD EPYC (AVX2) than on the AVX-512 machine its golden digest came from. OpenBLAS
 likewise picks its kernels by the CPU (Haswell's on AVX2, SkylakeX's on AVX-512).

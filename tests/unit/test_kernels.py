@@ -87,3 +87,11 @@ def test_cpu_flags_read_from_linuxs_list(tmp_path: Path, monkeypatch: pytest.Mon
     assert kernels.cpu_flags() == {"fpu", "avx2", "fma"}
     monkeypatch.setattr(kernels, "CPU_FLAGS", tmp_path / "missing")
     assert kernels.cpu_flags() == set()
+
+
+@pytest.mark.parametrize("entry", ["troop.app.cli", "pipelines.metrics", "pipelines.aggregate"])
+def test_the_commands_pin_before_numpy_loads(entry: str) -> None:
+    # pin() sets nothing once numpy is loaded: set means troop.kernels came first
+    code = f"import os, {entry}; print(os.environ.get({kernels.NUMPY_FEATURES!r}))"
+    expected = kernels.pins(platform.machine(), set()).get(kernels.NUMPY_FEATURES)
+    assert fresh_python(code).strip() == str(expected)
