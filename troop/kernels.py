@@ -1,5 +1,5 @@
-"""The same numpy and OpenBLAS kernels on every x86-64 CPU with AVX2, so a run's bits do not
-depend on which of them it ran on.
+"""The same numpy and OpenBLAS kernels on every x86-64 CPU with AVX2 (OpenBLAS's on Linux), so
+that a run's bits are meant not to depend on which of them it ran on.
 
 numpy chooses its loops when it loads, by the CPU: on one with AVX-512 (numpy's X86_V4) its
 float64 `exp` and `log` are its own vector code, which differs from the C library's in the last
@@ -9,10 +9,12 @@ bytes on an AMD EPYC (AVX2) than on the AVX-512 machine its golden digest came f
 likewise picks its kernels by the CPU (Haswell's on AVX2, SkylakeX's on AVX-512).
 
 So before numpy loads (`troop/__init__.py` calls `pin` first), numpy's X86_V4 loops are turned
-off (`NPY_DISABLE_CPU_FEATURES`) and, on a CPU with AVX2 and FMA, OpenBLAS is held to its
-Haswell kernels (`OPENBLAS_CORETYPE`): every such CPU then runs what an AVX2 machine runs. A
-value the user set is kept (an empty one lets numpy use AVX-512 again: faster exponentials, other
-bits). Standard library only: this runs before anything else of troop.
+off (`NPY_DISABLE_CPU_FEATURES`) and, on a CPU with AVX2 and FMA (read from Linux's
+/proc/cpuinfo: elsewhere OpenBLAS keeps its own choice), OpenBLAS is held to its Haswell kernels
+(`OPENBLAS_CORETYPE`): such a CPU then runs what an AVX2 machine runs. A value the user set is
+kept (an empty one lets numpy use AVX-512 again: faster exponentials, other bits). The target
+names are numpy 2.4's (pyproject's floor); a numpy that does not dispatch them warns
+(ImportWarning). Standard library only: this runs before anything else of troop.
 """
 
 from __future__ import annotations
@@ -20,7 +22,9 @@ from __future__ import annotations
 import os
 import platform
 import sys
+import warnings
 from pathlib import Path
+from typing import Any
 
 NUMPY_FEATURES = "NPY_DISABLE_CPU_FEATURES"
 AVX512_TARGETS = "X86_V4 AVX512_ICL AVX512_SPR"  # numpy >= 2.4's dispatch targets above AVX2
@@ -28,14 +32,28 @@ BLAS_CORE = "OPENBLAS_CORETYPE"
 BLAS_KERNELS = "Haswell"  # what OpenBLAS runs on a CPU with AVX2 and FMA but no AVX-512
 CPU_FLAGS = Path("/proc/cpuinfo")
 X86_64 = {"x86_64", "amd64"}  # platform.machine(), lowered: Linux's and macOS's; Windows's
+LATE = (
+    "numpy was imported before troop and runs its AVX-512 loops: this process's runs may differ "
+    "in the last bits from other machines' (import troop first, see troop.kernels)"
+)
 
 
 def pin() -> None:
-    """Set both variables (unless set) for numpy and OpenBLAS to read when they load; nothing if
-    numpy is loaded already (then what it chose stays: import troop before numpy)."""
-    if "numpy" not in sys.modules:
+    """Set both variables (unless set) for numpy and OpenBLAS to read when they load. If numpy is
+    loaded already, what it chose stays: a RuntimeWarning when that is its AVX-512 loops and the
+    user did not ask for them."""
+    numpy = sys.modules.get("numpy")
+    if numpy is None:
         for name, value in pins(platform.machine(), cpu_flags()).items():
             os.environ.setdefault(name, value)
+    elif avx512_loops(numpy) and NUMPY_FEATURES not in os.environ:
+        warnings.warn(LATE, RuntimeWarning, stacklevel=2)
+
+
+def avx512_loops(numpy: Any) -> bool:
+    """Whether a loaded numpy runs its X86_V4 loops (read off the module, nothing imported)."""
+    umath = getattr(getattr(numpy, "_core", None), "_multiarray_umath", None)
+    return bool(getattr(umath, "__cpu_features__", {}).get("X86_V4"))
 
 
 def pins(machine: str, flags: set[str]) -> dict[str, str]:

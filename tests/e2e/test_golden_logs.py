@@ -1,8 +1,8 @@
 """Golden logs: today's scenarios keep their bytes while new options are off. The digests are
 those of the first logs of this format (kept identical through every change since), but for
 two_groups seed=3's: its first digest, 5f9c203c...dbdaf, was a CPU with AVX-512's, whose numpy
-exponentials differ in the last bit; since `troop.kernels` every x86-64 CPU with AVX2 logs
-the bytes an AVX2 machine (an AMD EPYC here) logged then and logs now."""
+exponentials differ in the last bit; `troop.kernels` is meant to make every x86-64 CPU with
+AVX2 log the bytes an AVX2 machine (an AMD EPYC here) logs (not checked on an AVX-512 one)."""
 
 from __future__ import annotations
 

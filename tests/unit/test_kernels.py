@@ -9,11 +9,13 @@ import os
 import platform
 import subprocess
 import sys
+import types
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
-from numpy._core._multiarray_umath import __cpu_features__
+from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
 from troop import kernels
 
@@ -95,3 +97,33 @@ def test_the_commands_pin_before_numpy_loads(entry: str) -> None:
     code = f"import os, {entry}; print(os.environ.get({kernels.NUMPY_FEATURES!r}))"
     expected = kernels.pins(platform.machine(), set()).get(kernels.NUMPY_FEATURES)
     assert fresh_python(code).strip() == str(expected)
+
+
+def test_the_names_are_numpys_targets_above_avx2() -> None:
+    # a name numpy does not dispatch would be ignored (and warned of): every target above
+    # X86_V3 must be turned off, and nothing else
+    if platform.machine().lower() not in kernels.X86_64:
+        pytest.skip("numpy has no X86 targets here")
+    assert set(__cpu_dispatch__) - {"X86_V3"} == set(kernels.AVX512_TARGETS.split())
+    fresh_python("import troop, numpy", PYTHONWARNINGS="error::ImportWarning")
+
+
+def test_a_numpy_loaded_first_with_avx512_loops_is_warned_of(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def loaded(x86_v4: bool) -> object:
+        features = {"X86_V4": x86_v4}
+        umath = types.SimpleNamespace(__cpu_features__=features)
+        return types.SimpleNamespace(_core=types.SimpleNamespace(_multiarray_umath=umath))
+
+    monkeypatch.delenv(kernels.NUMPY_FEATURES, raising=False)
+    monkeypatch.setitem(sys.modules, "numpy", loaded(True))
+    with pytest.warns(RuntimeWarning, match="imported before troop"):
+        kernels.pin()
+    monkeypatch.setitem(sys.modules, "numpy", loaded(False))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        kernels.pin()  # its AVX2 loops: nothing to say
+        monkeypatch.setitem(sys.modules, "numpy", loaded(True))
+        monkeypatch.setenv(kernels.NUMPY_FEATURES, "")
+        kernels.pin()  # the user asked for AVX-512
