@@ -67,13 +67,14 @@ def pins(machine: str, flags: set[str]) -> dict[str, str]:
 
 
 def cpu_flags() -> set[str]:
-    """The CPU's feature flags as Linux lists them (empty elsewhere, or if unreadable)."""
+    """The CPU's feature flags as Linux lists them, from the first processor's entry (read up to
+    there only: every `import troop` runs this); empty elsewhere, or if unreadable."""
     try:
-        text = CPU_FLAGS.read_text()
+        with CPU_FLAGS.open() as listing:
+            for line in listing:
+                name, _, flags = line.partition(":")
+                if name.strip() == "flags":
+                    return set(flags.split())
     except OSError:
-        return set()
-    for line in text.splitlines():
-        name, _, flags = line.partition(":")
-        if name.strip() == "flags":
-            return set(flags.split())
+        pass
     return set()
