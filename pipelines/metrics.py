@@ -190,8 +190,7 @@ def metrics(path: str | Path, rule: StuckRule = DEFAULT_RULE) -> dict[str, Any]:
     """Compute and write the metrics of the run at `path` (run folder or run.mcap)."""
     with log_stream(path, METRICS_TOPICS) as (log, poses):
         tally = VehicleTally(log, rule)
-        for pose in poses:
-            tally.add(pose)
+        tally.add_all(poses)
     vehicles = tally.table()
     folder = log.path.parent
     summary = {**run_metrics(log, tally, vehicles), "inputs": inputs(log.path)}

@@ -1,14 +1,17 @@
-"""Per-vehicle metrics gathered pose by pose (`VehicleTally.add`), the log streamed: memory
-grows with the vehicles (and obstacles), never with the steps (definitions: pipelines.metrics).
+"""Per-vehicle metrics gathered block of poses by block (`VehicleTally.add_all`), the log
+streamed: memory grows with the vehicles (and obstacles), never with the steps (definitions:
+pipelines.metrics). A block is `block_poses` poses, their temporaries about BLOCK_VALUES values.
 
-Sums are accumulated pose by pose, as numpy sums a (K, m) array over its first axis (m > 1):
-the figures of the whole arrays, bit for bit.
+Sums run pose after pose (`cumsum` from the total so far), as numpy sums a (K, m) array over
+its first axis (m > 1): the figures of the whole arrays, bit for bit, for any split into blocks.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass
+from itertools import islice
 from typing import Any
 
 import numpy as np
@@ -21,6 +24,7 @@ STUCK_PROGRESS = 1.0  # distance units
 SLACK = 1e-9  # the safe-distance shift leaves pairs at safe_distance up to rounding
 ALL_PAIRS = 64  # up to this many vehicles the nearest one is found among all pairs (faster)
 CLEARANCE_GAPS = 1 << 21  # (vehicle, obstacle) gaps per block: about 100 MiB of temporaries
+BLOCK_VALUES = 1 << 16  # a block's largest temporary (pairs or gaps x D): about 0.5 MiB
 
 
 @dataclass(frozen=True)
@@ -29,21 +33,31 @@ class StuckRule:
     progress: float = STUCK_PROGRESS
 
 
-def nearest_neighbour(positions: np.ndarray) -> np.ndarray:
-    """(m, D) -> (m,) distance to the nearest other vehicle (inf for a lone one): among all
-    pairs up to ALL_PAIRS vehicles, else by a KD-tree; measured alike (`squared`), so the two
-    give the same bits."""
-    m = len(positions)
+def block_poses(m: int, n: int, dims: int) -> int:
+    """How many poses of m vehicles among n obstacles a block holds (at least one)."""
+    pairs = m * m if m <= ALL_PAIRS else m
+    return max(1, BLOCK_VALUES // (max(pairs, m * n, m) * dims))
+
+
+def nearest_neighbours(positions: np.ndarray) -> np.ndarray:
+    """(P, m, D) poses -> (P, m) distance to the nearest other vehicle (inf for a lone one):
+    among all pairs up to ALL_PAIRS vehicles, else by a KD-tree a pose; measured alike
+    (`squared`), so the two give the same bits."""
+    poses, m = positions.shape[:2]
     if m < 2:
-        return np.full(m, np.inf)
-    return nearest_among_pairs(positions) if m <= ALL_PAIRS else nearest_by_tree(positions)
+        return np.full((poses, m), np.inf)
+    if m <= ALL_PAIRS:
+        return nearest_among_pairs(positions)
+    return np.stack([nearest_by_tree(pose) for pose in positions])
 
 
 def nearest_among_pairs(positions: np.ndarray) -> np.ndarray:
-    """(m, D), m >= 2 -> (m,): the (m, m) squared distances, their smallest off the diagonal."""
-    squares = squared(positions[:, None] - positions[None])
-    squares[np.diag_indices(len(positions))] = np.inf
-    return np.sqrt(squares.min(axis=1))
+    """(..., m, D), m >= 2 -> (..., m): the (..., m, m) squared distances, their smallest off
+    the diagonal."""
+    squares = squared(positions[..., :, None, :] - positions[..., None, :, :])
+    diagonal = np.arange(positions.shape[-2])
+    squares[..., diagonal, diagonal] = np.inf
+    return np.sqrt(squares.min(axis=-1))
 
 
 def nearest_by_tree(positions: np.ndarray) -> np.ndarray:
@@ -88,6 +102,11 @@ def heading_change(previous: np.ndarray, current: np.ndarray) -> np.ndarray:
     return np.arctan2(sine, np.einsum("ij,ij->i", previous, current))
 
 
+def cumulative(total: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """(m,) total + (S, m) rows added one after another: what S `+=` give, bit for bit."""
+    return np.concatenate([total[None], rows]).cumsum(axis=0)[-1]
+
+
 def step_reach(head: LogHead) -> np.ndarray:
     """(m,) lambda_i (1 + f): how near its goal a vehicle's own steps bring it (f: the
     perturbation's fraction, 0 when it is off or not logged)."""
@@ -97,7 +116,7 @@ def step_reach(head: LogHead) -> np.ndarray:
 
 
 class VehicleTally:
-    """`add` every logged pose in order, then `table`: one row per vehicle."""
+    """`add_all` the logged poses in order, then `table`: one row per vehicle."""
 
     def __init__(self, head: LogHead, rule: StuckRule) -> None:
         w = head.world
@@ -122,45 +141,101 @@ class VehicleTally:
         self.in_core = np.zeros(m, dtype=int)
         self.first_sensed = np.full((m, n), -1)
         self.incomplete = np.zeros(m, dtype=int)  # steps planned with an incomplete map
-        self.unplanned = np.zeros(m, dtype=int)  # this pose's, counted once a step follows it
+        self.unplanned = np.zeros(m, dtype=bool)  # the last pose's, counted once a step follows
         self.sensed = False
 
-    def add(self, pose: LoggedPose) -> None:
-        """Take pose k = self.poses."""
-        p, k, w = pose.positions, self.poses, self.head.world
-        if not np.isfinite(p).all():
-            raise LogError(f"{self.head.path}: pose {k} has a position that is not finite")
-        distance = np.linalg.norm(p - self.targets, axis=-1)
-        if self.previous is None:
-            self.start = distance
-        else:
-            self.path += np.linalg.norm(p - self.previous.positions, axis=-1)
-            turn = heading_change(self.previous.headings, pose.headings)
-            self.turn += np.where(self.arrival < 0, turn, 0.0)
-            self.incomplete += self.unplanned
-        if self.tolerance is not None:
-            self.arrival[(distance <= self.tolerance) & (self.arrival < 0)] = k
-        nearest = nearest_neighbour(p)
-        self.nearest = np.minimum(self.nearest, nearest)
-        self.below_safe += nearest < w["safe_distance"] - SLACK
-        self.contacts += nearest < 2 * w["vehicle_radius"]
-        centres = self.static_centres if pose.centres is None else pose.centres
-        clear = clearance(p, centres, self.widths)
-        self.clearance = np.minimum(self.clearance, clear)
-        self.in_core += clear < w["core_radius"]
-        if pose.sensing is not None:
-            self.add_sensing(pose.sensing, k)
-        self.window.append(distance)
-        self.previous, self.distance, self.poses = pose, distance, k + 1
+    def add_all(self, poses: Iterable[LoggedPose]) -> None:
+        """Take every pose in order, `block_poses` at a time."""
+        m, dims = self.targets.shape
+        size = block_poses(m, len(self.widths), dims)
+        remaining = iter(poses)
+        while block := list(islice(remaining, size)):
+            self.add(block)
 
-    def add_sensing(self, sensing: Any, k: int) -> None:
-        """M_l and the known obstacles at pose k (the known map counts from the next pose on: a
-        final pose plans nothing)."""
+    def add(self, block: list[LoggedPose]) -> None:
+        """Take poses k = self.poses .. self.poses + P - 1, P = len(block) >= 1."""
+        p = np.stack([pose.positions for pose in block])  # (P, m, D)
+        finite = np.isfinite(p).all(axis=(1, 2))
+        if not finite.all():
+            k = self.poses + int(np.argmin(finite))
+            raise LogError(f"{self.head.path}: pose {k} has a position that is not finite")
+        w = self.head.world
+        distance = np.linalg.norm(p - self.targets, axis=-1)  # (P, m)
+        if self.previous is None:
+            self.start = distance[0]
+        before, through = self.arrivals(distance)
+        self.add_steps(block, p, before)
+        nearest = nearest_neighbours(p)  # (P, m)
+        self.nearest = np.minimum(self.nearest, nearest.min(axis=0))
+        self.below_safe += (nearest < w["safe_distance"] - SLACK).sum(axis=0)
+        self.contacts += (nearest < 2 * w["vehicle_radius"]).sum(axis=0)
+        clear = self.clearances(block, p)  # (P, m)
+        self.clearance = np.minimum(self.clearance, clear.min(axis=0))
+        self.in_core += (clear < w["core_radius"]).sum(axis=0)
+        sensing = [pose.sensing for pose in block if pose.sensing is not None]
+        if sensing:  # a log with sensing has it at every pose (pipelines.read)
+            self.add_sensing(sensing, through)
+        self.window.extend(distance)
+        self.previous, self.distance = block[-1], distance[-1]
+        self.poses += len(block)
+
+    def arrivals(self, distance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P, m) distances at the block's poses -> (P, m) arrived before each pose, and at or
+        before it; the first pose within tolerance recorded as the arrival."""
+        arrived = self.arrival >= 0
+        if self.tolerance is None:
+            never = np.zeros(distance.shape, dtype=bool)
+            return never, never
+        within = distance <= self.tolerance
+        through = np.logical_or.accumulate(within, axis=0) | arrived
+        first = through[-1] & ~arrived
+        self.arrival[first] = self.poses + within.argmax(axis=0)[first]
+        return np.concatenate([arrived[None], through[:-1]]), through
+
+    def add_steps(self, block: list[LoggedPose], p: np.ndarray, before: np.ndarray) -> None:
+        """Path lengths, and the turns of vehicles not arrived before a step, summed over the
+        steps into the block's poses (pose 0 has none)."""
+        headings = np.stack([pose.headings for pose in block])  # (P, m) or (P, m, 3)
+        if self.previous is None:
+            before = before[1:]
+        else:
+            p = np.concatenate([self.previous.positions[None], p])
+            headings = np.concatenate([self.previous.headings[None], headings])
+        if len(before) == 0:
+            return
+        self.path = cumulative(self.path, np.linalg.norm(np.diff(p, axis=0), axis=-1))
+        rows = headings.shape[-1:] if headings.ndim == 3 else ()  # a heading's own shape
+        turns = heading_change(
+            headings[:-1].reshape(-1, *rows), headings[1:].reshape(-1, *rows)
+        ).reshape(before.shape)
+        self.turn = cumulative(self.turn, np.where(before, 0.0, turns))
+
+    def clearances(self, block: list[LoggedPose], p: np.ndarray) -> np.ndarray:
+        """(P, m) each vehicle's clearance at each pose of the block, every obstacle where it
+        is at that pose (static ones: every pose's vehicles at once)."""
+        if all(pose.centres is None for pose in block):
+            flat = p.reshape(-1, p.shape[-1])
+            return clearance(flat, self.static_centres, self.widths).reshape(p.shape[:2])
+        return np.stack(
+            [
+                clearance(
+                    q, self.static_centres if pose.centres is None else pose.centres, self.widths
+                )
+                for q, pose in zip(p, block, strict=True)
+            ]
+        )
+
+    def add_sensing(self, sensing: list[Any], through: np.ndarray) -> None:
+        """M_l and the known obstacles at the block's poses; a vehicle not arrived by a pose
+        plans its next step with that pose's known map (a final pose plans nothing)."""
         m, n = self.first_sensed.shape
-        in_range = unpacked(sensing.in_range, m, n)
-        self.first_sensed[in_range & (self.first_sensed < 0)] = k
-        known = unpacked(sensing.known, m, n)
-        self.unplanned = (known.sum(axis=1) < n) & (self.arrival < 0)
+        in_range = np.stack([unpacked(message.in_range, m, n) for message in sensing])
+        seen = in_range.any(axis=0) & (self.first_sensed < 0)
+        self.first_sensed[seen] = self.poses + in_range.argmax(axis=0)[seen]
+        known = np.stack([unpacked(message.known, m, n) for message in sensing])
+        unplanned = (known.sum(axis=2) < n) & ~through  # (P, m)
+        self.incomplete += self.unplanned + unplanned[:-1].sum(axis=0)
+        self.unplanned = unplanned[-1]
         self.sensed = True
 
     @property

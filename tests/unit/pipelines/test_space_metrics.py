@@ -25,7 +25,7 @@ from pipelines.vehicle_metrics import (
     heading_change,
     nearest_among_pairs,
     nearest_by_tree,
-    nearest_neighbour,
+    nearest_neighbours,
 )
 from troop.core.world import Obstacles
 
@@ -176,7 +176,7 @@ def test_all_pairs_and_the_kd_tree_give_the_same_nearest_distances(positions):
     assert (pairs.view(np.uint64) == tree.view(np.uint64)).all()
     scipy = np.asarray(cKDTree(positions).query(positions, k=2)[0])[:, 1]
     np.testing.assert_allclose(pairs, scipy, rtol=1e-15, atol=0)
-    assert nearest_neighbour(positions[:1]).tolist() == [math.inf]
+    assert nearest_neighbours(positions[None, :1]).tolist() == [[math.inf]]
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
