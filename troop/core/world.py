@@ -13,7 +13,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from troop.config.schema import ObstacleCombine
-from troop.core.geometry import squared_norms
 from troop.core.motion import ObstacleTrack
 from troop.core.peaks import EXPONENT_FLOOR
 
@@ -75,19 +74,32 @@ def obstacle_map(points: np.ndarray, obstacles: Obstacles, combine: ObstacleComb
     flat = points.reshape(-1, points.shape[-1])
     if len(obstacles) == 0:
         return np.zeros(points.shape[:-1])
-    d = flat[:, None, :] - obstacles.centres  # (P, n, D)
-    squared = squared_norms(d.reshape(-1, d.shape[-1])).reshape(d.shape[:-1])
-    z = np.log(obstacles.weights) - squared * (1.0 / obstacles.widths**2)  # (P, n)
+    z = squared_gaps(flat, obstacles.centres)  # (P, n), in place from here on (fewer pages)
+    z *= 1.0 / obstacles.widths**2
+    np.subtract(np.log(obstacles.weights), z, out=z)  # ln c - ||d||^2 / v^2
     if np.any(z < EXPONENT_FLOOR):
         np.maximum(z, EXPONENT_FLOOR, out=z)
     if combine is ObstacleCombine.max:
         values = np.exp(z.max(axis=1))
     else:
-        peaks = np.exp(z)
+        peaks = np.exp(z, out=z)
         values = peaks[:, 0].copy()
         for j in range(1, peaks.shape[1]):  # in order, as the sparse sum of peaks_on_contour
             values += peaks[:, j]
     return values.reshape(points.shape[:-1])
+
+
+def squared_gaps(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """(P, D) points, (n, D) centres -> (P, n) ||p - c||^2, the D columns' squares added in
+    order as `squared_norms` adds them (the same bits), a column of gaps at a time: a (P, n, D)
+    broadcast whose last axis is 2 or 3 long costs numpy several times more."""
+    total = np.subtract(points[:, :1], centres[:, 0])
+    np.square(total, out=total)
+    gap = np.empty_like(total) if points.shape[1] > 1 else total
+    for column in range(1, points.shape[1]):
+        np.subtract(points[:, column, None], centres[:, column], out=gap)
+        total += np.square(gap, out=gap)
+    return total
 
 
 def map_height(workspace: Workspace) -> float | None:
