@@ -68,7 +68,7 @@ def test_a_job_killed_with_sigterm_is_incomplete_and_redone_by_resume(tmp_path: 
     """Slurm's preemption and time limits send SIGTERM: the job's log is finished and marked
     incomplete, the launcher waits for the rest, the sweep says so (exit 1), and running the
     same command again redoes that job alone."""
-    args = ("scenario=passino", "seed=0,1", "scenario.max_steps=60000", "record.rrd=false")
+    args = ("scenario=passino", "seed=0,1", "scenario.max_steps=20000", "record.rrd=false")
     folder = tmp_path / "sweep"
     head = start(tmp_path, "-m", *args, "hydra/launcher=submitit_local", sweep_dir=folder)
     deadline = time.monotonic() + 60
