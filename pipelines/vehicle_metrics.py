@@ -25,6 +25,7 @@ SLACK = 1e-9  # the safe-distance shift leaves pairs at safe_distance up to roun
 ALL_PAIRS = 64  # up to this many vehicles the nearest one is found among all pairs (faster)
 CLEARANCE_GAPS = 1 << 21  # (vehicle, obstacle) gaps per block: about 100 MiB of temporaries
 BLOCK_VALUES = 1 << 16  # a block's largest temporary (pairs or gaps x D): about 0.5 MiB
+BLOCK_POSES = 1024  # and at most this many poses (their messages are held meanwhile)
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,9 @@ class StuckRule:
 
 
 def block_poses(m: int, n: int, dims: int) -> int:
-    """How many poses of m vehicles among n obstacles a block holds (at least one)."""
+    """How many poses of m vehicles among n obstacles a block holds (1 to BLOCK_POSES)."""
     pairs = m * m if m <= ALL_PAIRS else m
-    return max(1, BLOCK_VALUES // (max(pairs, m * n, m) * dims))
+    return min(BLOCK_POSES, max(1, BLOCK_VALUES // (max(pairs, m * n, m) * dims)))
 
 
 def nearest_neighbours(positions: np.ndarray) -> np.ndarray:

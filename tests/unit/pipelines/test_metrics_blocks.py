@@ -38,10 +38,10 @@ def outputs_of(log: Path, folder: Path) -> tuple[bytes, bytes]:
 
 
 def split_alike(log: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, sizes: list[int]):
-    """The outputs with BLOCK_VALUES at each of `sizes` (1: one pose a block)."""
+    """The outputs in blocks of each of `sizes` poses (1: one pose a block)."""
     found = []
     for size in sizes:
-        monkeypatch.setattr(vehicle_metrics, "BLOCK_VALUES", size)
+        monkeypatch.setattr(vehicle_metrics, "block_poses", lambda m, n, dims, size=size: size)
         found.append(outputs_of(log, tmp_path / f"blocks{size}_{len(found)}"))
     return found
 
@@ -56,7 +56,7 @@ def run_log(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
 def test_any_split_into_blocks_gives_the_same_bits(
     run_log: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    sizes = [1, 7, 100, 1 << 30]  # one pose a block, a few, many, the whole log at once
+    sizes = [1, 3, 7, 50, 1 << 30]  # one pose a block, a few, many, the whole log at once
     first, *others = split_alike(run_log, tmp_path, monkeypatch, sizes)
     assert all(other == first for other in others)
 
@@ -79,7 +79,7 @@ def test_blocks_of_a_troop_past_all_pairs_use_the_tree_alike(
     vehicles=st.integers(1, 5),
     dims=st.sampled_from([2, 3]),
     steps=st.integers(1, 30),
-    size=st.integers(1, 400),
+    size=st.integers(1, 12),
 )
 def test_random_walks_in_any_blocks_give_the_same_bits(
     tmp_path_factory: pytest.TempPathFactory,
@@ -90,7 +90,7 @@ def test_random_walks_in_any_blocks_give_the_same_bits(
     size: int,
 ) -> None:
     """Random walks near their goals (arrivals at any pose, in contact, in obstacle cores):
-    blocks of `size` values equal one pose a block."""
+    blocks of `size` poses equal one pose a block."""
     rng = np.random.default_rng(seed)
     starts = rng.uniform(-2, 2, (vehicles, dims))
     poses = starts + np.cumsum(rng.normal(0, 0.4, (steps + 1, vehicles, dims)), axis=0)
@@ -104,14 +104,14 @@ def test_random_walks_in_any_blocks_give_the_same_bits(
     assert first == other
 
 
-@pytest.mark.parametrize("size", [1, 1 << 30], ids=["pose by pose", "one block"])
+@pytest.mark.parametrize("size", [1, 2, 1 << 30], ids=["pose by pose", "two", "one block"])
 def test_the_turn_into_the_arrival_pose_counts_and_none_after(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, size: int
 ) -> None:
     """x = 0, 1, 2, 3, 3 toward (3, 0) (tolerance 0.5: arrived at pose 3), headings 0, 0,
     pi/2, pi, 0: the turns pi/2 and pi/2 into poses 2 and 3 count, pi into pose 4 does not;
     mean heading change pi over the 3 steps before arrival."""
-    monkeypatch.setattr(vehicle_metrics, "BLOCK_VALUES", size)
+    monkeypatch.setattr(vehicle_metrics, "block_poses", lambda m, n, dims: size)
     xs = np.array([0.0, 1.0, 2.0, 3.0, 3.0])
     poses = np.stack([xs, np.zeros(5)], axis=1)[:, None, :]
     headings = np.array([0.0, 0.0, np.pi / 2, np.pi, 0.0])[:, None]
@@ -120,3 +120,11 @@ def test_the_turn_into_the_arrival_pose_counts_and_none_after(
     summary = metrics(folder)
     assert summary["mean_heading_change"] == pytest.approx(np.pi / 3)
     assert summary["mean_steps_to_arrive"] == 3.0
+
+
+def test_a_block_is_one_to_block_poses_poses_its_temporaries_near_block_values() -> None:
+    block_poses = vehicle_metrics.block_poses
+    assert block_poses(1, 0, 2) == vehicle_metrics.BLOCK_POSES  # a lone vehicle: capped
+    assert block_poses(4, 8, 2) == 1024  # two_groups: (4 x 8 gaps) x 2 = 64 values a pose
+    assert block_poses(40, 0, 2) == 20  # 40 x 40 pairs x 2 a pose
+    assert block_poses(10_000, 8, 2) == 1  # a large troop: a pose at a time
