@@ -28,6 +28,19 @@ def squared_norms(d: np.ndarray) -> np.ndarray:
     return total
 
 
+def squared_gaps(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """(P, D) points, (n, D) centres -> (P, n) ||p - c||^2, the D columns' squares added in
+    order as `squared_norms` adds them (the same bits), a column of gaps at a time and in place:
+    a (P, n, D) broadcast whose last axis is 2 or 3 long costs numpy several times more."""
+    total = np.subtract(points[:, :1], centres[:, 0])
+    np.square(total, out=total)
+    gap = np.empty_like(total)
+    for column in range(1, points.shape[1]):
+        np.subtract(points[:, column, None], centres[:, column], out=gap)
+        total += np.square(gap, out=gap)
+    return total
+
+
 def matmul_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """(M, K) @ (K, N) -> (M, N), in calls of at most ONE_THREAD / (K N) rows, each of at least
     two rows unless M is one. OpenBLAS gives a row the same bits in any gemm of two rows or more

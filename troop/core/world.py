@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from troop.config.schema import ObstacleCombine
+from troop.core.geometry import squared_gaps
 from troop.core.motion import ObstacleTrack
 from troop.core.peaks import EXPONENT_FLOOR
 
@@ -87,19 +88,6 @@ def obstacle_map(points: np.ndarray, obstacles: Obstacles, combine: ObstacleComb
         for j in range(1, peaks.shape[1]):  # in order, as the sparse sum of peaks_on_contour
             values += peaks[:, j]
     return values.reshape(points.shape[:-1])
-
-
-def squared_gaps(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
-    """(P, D) points, (n, D) centres -> (P, n) ||p - c||^2, the D columns' squares added in
-    order as `squared_norms` adds them (the same bits), a column of gaps at a time: a (P, n, D)
-    broadcast whose last axis is 2 or 3 long costs numpy several times more."""
-    total = np.subtract(points[:, :1], centres[:, 0])
-    np.square(total, out=total)
-    gap = np.empty_like(total) if points.shape[1] > 1 else total
-    for column in range(1, points.shape[1]):
-        np.subtract(points[:, column, None], centres[:, column], out=gap)
-        total += np.square(gap, out=gap)
-    return total
 
 
 def map_height(workspace: Workspace) -> float | None:
