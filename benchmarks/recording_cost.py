@@ -7,7 +7,9 @@ recorded (`record=none`), only run.rrd, only run.mcap, both, and both with the m
 default), and prints the median wall time of each, its ratio to `record=none`, and file sizes.
 First, in-process, the pieces a run pays per recording: the header's obstacle map (two_groups,
 `record.map_cells` cells a side) and one step's pose and cost-vector messages of run.mcap at 4
-and 1000 vehicles (N = 72), best of `--repeats` timings of many calls.
+and 1000 vehicles (N = 72), best of `--repeats` timings of many calls. Last, per scenario, the
+metrics stage in-process on the run.mcap of its `mcap only` run (`pipelines.metrics.metrics`,
+best of `--repeats`: what a run pays for it beside the process's start).
 """
 
 from __future__ import annotations
@@ -87,6 +89,13 @@ def pieces(repeats: int) -> None:
         )
 
 
+def metrics_ms(folder: Path, repeats: int) -> float:
+    """The best of `repeats` wall times of the metrics stage on the run at `folder`, in ms."""
+    from pipelines.metrics import metrics
+
+    return min(timeit.repeat(partial(metrics, folder), number=1, repeat=repeats)) * 1e3
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -108,6 +117,9 @@ def main() -> None:
                     f"{scenario:<18} {mode:<11} {median:>7.2f} {median / base:>6.2f} "
                     f"{size(folders[0], 'run.rrd'):>9} {size(folders[0], 'run.mcap'):>9}"
                 )
+            logged = Path(tmp) / f"{scenario}-mcap_only-0".replace(" ", "_")
+            stage = metrics_ms(logged, args.repeats)
+            print(f"{scenario:<18} metrics stage in-process: {stage:.1f} ms")
 
 
 if __name__ == "__main__":
